@@ -1,0 +1,258 @@
+"""``glovla``: the command line. Each subcommand is a thin layer over the library.
+
+Examples::
+
+    glovla demo                                   # main job on embedded defaults
+    glovla tasks                                  # the LIBERO-Object task table
+    glovla expert eval --episodes 50 --workers 2 --json
+    glovla demos generate --task alphabet_soup --num 50 --out data/demos --workers 2
+    glovla demos info data/demos/alphabet_soup_demo.hdf5
+    glovla demos replay data/demos/alphabet_soup_demo.hdf5
+    glovla extract --demos data/demos/*_demo.hdf5 --out data/clips --r-o 0.2 --r-b 0.2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2))
+
+
+def _tasks_arg(values):
+    from glovla.sim import TASKS, get_task
+
+    if not values:
+        return list(TASKS)
+    out = []
+    for v in values:
+        for part in str(v).split(","):
+            if part.strip():
+                out.append(get_task(part.strip()))
+    return out
+
+
+# ----------------------------------------------------------------------------- subcommands
+def cmd_tasks(args) -> int:
+    from glovla.sim import TASKS
+
+    rows = [
+        {"index": t.index, "short_name": t.short_name, "instruction": t.instruction, "object": t.object_name,
+         "basket": t.basket_name, "init_states": t.init_states_file}
+        for t in TASKS
+    ]
+    if args.json:
+        _print_json(rows)
+    else:
+        for r in rows:
+            print(f"{r['index']:>2}  {r['short_name']:<18} {r['instruction']}")
+    return 0
+
+
+def cmd_expert_eval(args) -> int:
+    from tqdm import tqdm
+
+    from glovla.expert.rollout import episode_seed, expert_eval_job, summarize
+    from glovla.parallel import run_jobs
+
+    tasks = _tasks_arg(args.tasks)
+    n_init = tasks[0].suite_spec.num_init_states
+    if not (1 <= args.episodes <= n_init):
+        raise ValueError(f"--episodes must be in [1, {n_init}] (official init states per task), got {args.episodes}")
+    jobs = [
+        {"task": t.short_name, "init_index": i, "seed": episode_seed(args.seed, t.index, i)}
+        for t in tasks
+        for i in range(args.episodes)
+    ]
+    t0 = time.perf_counter()
+    results = []
+    for r in tqdm(run_jobs(expert_eval_job, jobs, workers=args.workers), total=len(jobs), desc="expert eval",
+                  unit="ep", disable=args.json or not sys.stderr.isatty()):
+        results.append(r)
+    table = summarize(results)
+    order = [t.short_name for t in tasks]
+    table = {k: table[k] for k in order}
+    failures = sorted((r["task"], r["init_index"]) for r in results if not r["success"])
+    if args.json:
+        _print_json({"episodes_per_task": args.episodes, "seed": args.seed, "tasks": table,
+                     "mean_success_rate": sum(v["success_rate"] for v in table.values()) / len(table),
+                     "failures": failures, "wall_s": round(time.perf_counter() - t0, 1)})
+    else:
+        print(f"{'task':<18} {'success':>9} {'rate':>7} {'steps':>6}")
+        for k, v in table.items():
+            print(f"{k:<18} {v['successes']:>4}/{v['episodes']:<4} {100 * v['success_rate']:>6.1f}% {v['mean_steps']:>6.0f}")
+        mean = sum(v["success_rate"] for v in table.values()) / len(table)
+        print(f"{'mean':<18} {'':>9} {100 * mean:>6.1f}%   ({time.perf_counter() - t0:.0f} s)")
+        if failures:
+            print("failures (task, init):", failures)
+    return 0
+
+
+def cmd_demos_generate(args) -> int:
+    from glovla.expert.recording import info
+    from glovla.expert.rollout import generate_demos
+
+    (task,) = _tasks_arg([args.task])
+    path, results = generate_demos(task, args.num, args.out, image_size=args.image_size, seed=args.seed,
+                                   workers=args.workers, progress=not args.json)
+    summary = info(path)
+    summary["attempts"] = len(results)
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote {summary['demos']} demos ({summary['total_steps']} steps, {len(results)} attempts) to {path}")
+    return 0
+
+
+def cmd_demos_info(args) -> int:
+    from glovla.expert.recording import info
+
+    s = info(args.file)
+    if args.json:
+        _print_json(s)
+    else:
+        for k, v in s.items():
+            print(f"{k:<14} {v}")
+    return 0
+
+
+def cmd_demos_replay(args) -> int:
+    from glovla.expert.recording import replay
+
+    rep = replay(args.file, tol=args.tol)
+    if args.json:
+        _print_json(rep)
+    else:
+        for r in rep["demos"]:
+            flag = "ok" if r["ok"] else "DIVERGED"
+            print(f"{r['demo']:<10} steps={r['steps']:>4} max_state_error={r['max_state_error']:.3g} "
+                  f"success={r['success']} {flag}")
+        print("all demos reproduce" if rep["all_ok"] else f"some demos diverge beyond {args.tol:g}")
+    return 0 if rep["all_ok"] else 1
+
+
+def cmd_extract(args) -> int:
+    from glovla.extraction.dataset import extract
+    from glovla.extraction.rules import ExtractionConfig
+
+    cfg = ExtractionConfig(r_o=args.r_o, r_b=args.r_b)
+    m = extract(args.demos, args.out, config=cfg, progress=not args.json)
+    if args.json:
+        _print_json({k: v for k, v in m.items() if k != "demos"})
+        return 0
+    s = m["summary"]
+    print(f"r_o={cfg.r_o} m, r_b={cfg.r_b} m: retained {s['retained']}/{s['demos']} demos "
+          f"({100 * s['retained_fraction']:.0f}%)")
+    print(f"{'task':<18} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24}")
+    for t, row in s["per_task"].items():
+        g, p = row["grasp_len"], row["place_len"]
+        fmt = lambda x: "-" if x["count"] == 0 else f"{x['min']}/{x['mean']:.0f}/{x['max']}"  # noqa: E731
+        print(f"{t:<18} {row['retained']:>3}/{row['demos']:<3} {fmt(g):>24} {fmt(p):>24}")
+        for reason in row["reasons"]:
+            print(f"    not retained: {reason}")
+    for ph, path in m["outputs"].items():
+        print(f"{ph} clips -> {path}")
+    print(f"manifest  -> {Path(args.out) / 'manifest.json'}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """Main job on embedded defaults: a few expert demos of one task, replayed, summarized."""
+    from pathlib import Path
+
+    from glovla.expert.recording import info, replay
+    from glovla.expert.rollout import generate_demos
+
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    print(f"[1/2] recording {args.num} expert demos of '{args.task}' ({args.image_size}px) into {out}/ ...")
+    path, results = generate_demos(args.task, args.num, out, image_size=args.image_size, seed=args.seed,
+                                   workers=args.workers)
+    s = info(path)
+    print(f"      {s['demos']} demos in {len(results)} attempts, lengths {s['length_min']}-{s['length_max']} "
+          f"(mean {s['length_mean']:.0f}) steps, images {s['image_size']}")
+    print("[2/2] replaying the recorded actions in the simulator ...")
+    rep = replay(path)
+    for r in rep["demos"]:
+        print(f"      {r['demo']:<8} steps={r['steps']:>4} max_state_error={r['max_state_error']:.2g} success={r['success']}")
+    print(f"summary: {s['demos']}/{len(results)} successful demos, replay "
+          f"{'reproduces every demo' if rep['all_ok'] else 'DIVERGES'}; {time.perf_counter() - t0:.0f} s; file {path}")
+    return 0 if rep["all_ok"] else 1
+
+
+# ----------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="glovla", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="main job on embedded defaults")
+    d.add_argument("--task", default="alphabet_soup")
+    d.add_argument("--num", type=int, default=3)
+    d.add_argument("--image-size", type=int, default=128)
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--workers", type=int, default=1)
+    d.add_argument("--out", default="runs/demo")
+    d.set_defaults(fn=cmd_demo)
+
+    t = sub.add_parser("tasks", help="list the LIBERO-Object tasks")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(fn=cmd_tasks)
+
+    ex = sub.add_parser("expert", help="the scripted expert").add_subparsers(dest="expert_cmd", required=True)
+    ee = ex.add_parser("eval", help="per-task success of the scripted expert over official init states")
+    ee.add_argument("--tasks", nargs="*", help="indices or names (default: all 10)")
+    ee.add_argument("--episodes", type=int, default=50, help="init states per task, from index 0")
+    ee.add_argument("--workers", type=int, default=1)
+    ee.add_argument("--seed", type=int, default=0)
+    ee.add_argument("--json", action="store_true")
+    ee.set_defaults(fn=cmd_expert_eval)
+
+    dm = sub.add_parser("demos", help="demo datasets").add_subparsers(dest="demos_cmd", required=True)
+    g = dm.add_parser("generate", help="record successful expert demos (LIBERO HDF5 layout)")
+    g.add_argument("--task", required=True)
+    g.add_argument("--num", type=int, required=True)
+    g.add_argument("--out", required=True)
+    g.add_argument("--image-size", type=int, default=128)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--workers", type=int, default=1)
+    g.add_argument("--json", action="store_true")
+    g.set_defaults(fn=cmd_demos_generate)
+    i = dm.add_parser("info", help="summarize a demo file")
+    i.add_argument("file")
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(fn=cmd_demos_info)
+    r = dm.add_parser("replay", help="replay actions, report divergence from recorded states")
+    r.add_argument("file")
+    r.add_argument("--tol", type=float, default=1e-6, help="max |state error| for a demo to count as reproduced")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(fn=cmd_demos_replay)
+    x = sub.add_parser("extract", help="cut grasp and place clips out of full demos (Sec. III-B)")
+    x.add_argument("--demos", nargs="+", required=True, help="LIBERO-layout HDF5 demo files")
+    x.add_argument("--out", required=True)
+    x.add_argument("--r-o", type=float, default=0.20, help="grasp-region radius r_o, m")
+    x.add_argument("--r-b", type=float, default=0.20, help="place-region radius r_b, m")
+    x.add_argument("--json", action="store_true")
+    x.set_defaults(fn=cmd_extract)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.fn(args) or 0)
+    except KeyboardInterrupt:
+        print("glovla: interrupted", file=sys.stderr)
+        return 130
+    except (KeyError, IndexError, ValueError, FileNotFoundError, PermissionError, RuntimeError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"glovla: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

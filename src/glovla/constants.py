@@ -1,0 +1,76 @@
+"""Constants shared across glovla: observation keys and the per-suite settings table.
+
+Per-suite values live in one table (:data:`SUITES`), never in ``if`` chains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# --------------------------------------------------------------------------------------------
+# Observation dict keys (shared/DESIGN.md, "Interfaces").
+# --------------------------------------------------------------------------------------------
+IMAGE = "image"  #: agentview RGB, (H, W, 3) uint8, rotated 180 deg as in openpi's LIBERO example
+WRIST_IMAGE = "wrist_image"  #: eye-in-hand RGB, (H, W, 3) uint8, same orientation convention
+STATE = "state"  #: (8,) float: eef position (3, m), eef axis-angle (3, rad), finger positions (2, m)
+EEF_POS = "eef_pos"  #: (3,) float, m, world frame
+EEF_QUAT = "eef_quat"  #: (4,) float, (x, y, z, w) as robosuite reports it
+GRIPPER_QPOS = "gripper_qpos"  #: (2,) float, m, the two finger joint positions G_t
+OBJECT_CENTER = "object_center"  #: (3,) float, m, target-object center c_o (c_hat_o in sim)
+BASKET_CENTER = "basket_center"  #: (3,) float, m, basket center c_b (c_hat_b in sim)
+PROMPT = "prompt"  #: str, the language instruction
+
+PIXEL_KEYS = (IMAGE, WRIST_IMAGE)
+
+# Action layout (LIBERO OSC_POSE): 3 position deltas, 3 rotation deltas, gripper (-1 open, +1 close).
+ACTION_DIM = 7
+#: robosuite 1.4 OSC_POSE output scale: a unit position command moves 0.05 m, a unit rotation 0.5 rad.
+OSC_POS_SCALE_M = 0.05
+OSC_ROT_SCALE_RAD = 0.5
+
+
+@dataclass(frozen=True)
+class SuiteSpec:
+    """Settings of one LIBERO suite, as the official evaluations (openpi, LeRobot) use them.
+
+    Attributes:
+        name: suite name as LIBERO spells it.
+        bddl_folder: folder of the BDDL problem files under LIBERO's ``bddl_files``.
+        init_folder: folder of the official initial states under LIBERO's ``init_files``.
+        max_steps: episode step limit after warm-up (20 Hz control steps).
+        warmup_steps: no-op steps run after loading an init state so objects settle.
+        warmup_action: the action used during warm-up (zero motion, gripper open).
+        control_hz: control frequency, Hz.
+        num_init_states: official init states per task.
+    """
+
+    name: str
+    bddl_folder: str
+    init_folder: str
+    max_steps: int
+    warmup_steps: int
+    warmup_action: tuple[float, ...]
+    control_hz: int
+    num_init_states: int
+
+
+SUITES: dict[str, SuiteSpec] = {
+    "libero_object": SuiteSpec(
+        name="libero_object",
+        bddl_folder="libero_object",
+        init_folder="libero_object",
+        max_steps=280,
+        warmup_steps=10,
+        warmup_action=(0.0,) * 6 + (-1.0,),
+        control_hz=20,
+        num_init_states=50,
+    ),
+}
+
+
+def get_suite(name: str) -> SuiteSpec:
+    """Return the :class:`SuiteSpec` called ``name``; unknown names list the valid ones."""
+    try:
+        return SUITES[name]
+    except KeyError:
+        raise KeyError(f"unknown suite {name!r}; valid suites: {sorted(SUITES)}") from None

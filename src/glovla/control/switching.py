@@ -1,0 +1,199 @@
+"""The hybrid switching policy of Sec. III-D (Eqs. 10-11) as a pure state machine.
+
+Four modes alternate between the transport controller and the two local policies (Eq. 10),
+
+    app (kappa_o) -> grasp (pi_g) -> trans (kappa_b) -> place (pi_p) -> end,
+
+switched by deterministic guards (Eq. 11): app -> grasp when p_ee in H_o; grasp -> trans on lift;
+trans -> place when p_ee in H_b; place -> end on the official success predicate; and any mode m
+moves on when its budget is spent, B_m = 1[t - t_m >= N_m]. A spent budget never ends the episode
+early: control passes to the next mode.
+
+Per control step the runner calls, in this order::
+
+    policy.advance(obs, success)   # apply the guards at time t (may enter a learned mode)
+    if policy.done: stop
+    if policy.needs_pixels(): obs = <observation with pixels>
+    action = policy.act(obs)       # a_t; then t += 1
+
+``obs`` is the observation dict of :mod:`glovla.constants`; pixels are needed only when a learned
+policy is about to be queried, which :meth:`HybridPolicy.needs_pixels` tells after ``advance``.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER, PROMPT
+from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
+from glovla.policies.base import Policy, check_actions
+
+
+class Mode(str, enum.Enum):
+    """Modes m_t of Eq. 10, plus the terminal ``end`` of Eq. 11. Members compare equal to their strings."""
+
+    APP = "app"
+    GRASP = "grasp"
+    TRANS = "trans"
+    PLACE = "place"
+    END = "end"
+
+
+_NEXT = {Mode.APP: Mode.GRASP, Mode.GRASP: Mode.TRANS, Mode.TRANS: Mode.PLACE, Mode.PLACE: Mode.END}
+_LEARNED = (Mode.GRASP, Mode.PLACE)
+
+
+def _vec3(obs: dict, key: str) -> np.ndarray:
+    if key not in obs:
+        raise KeyError(f"observation lacks {key!r}; it has {sorted(obs)}")
+    arr = np.asarray(obs[key], dtype=float)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"observation {key!r} must be a finite (3,) position in m, got {obs[key]!r}")
+    return arr
+
+
+class HybridPolicy:
+    """pi_H of Eq. 10 with the guards of Eq. 11; one action per :meth:`act`.
+
+    Args:
+        grasp_policy: local grasp policy pi_g (the policy interface: ``infer`` -> (H, 7), ``reset``).
+        place_policy: local place policy pi_p.
+        config: offsets, tolerance, gains, budgets, lift margin and n_act.
+        grasp_instruction: phase instruction l_g sent as the prompt to pi_g
+            (the paper's "pick up the <target object>").
+        place_instruction: phase instruction l_p sent as the prompt to pi_p ("place it in the basket").
+
+    Per-episode records (reset by :meth:`reset`): ``t`` (steps taken), ``mode``, ``steps_per_mode``
+    (steps acted in each of the four modes), ``queries`` (local-policy calls), ``mode_timeline``
+    (``(t, mode)`` at each mode entry, starting with ``(0, "app")``) and ``handoffs`` (one dict per
+    controller exit: ``mode``, ``t``, ``p_ee`` and ``target`` (m, lists), ``error`` = ||p_ee - target||
+    (m), ``center`` (c_hat_j) and ``center_distance`` = ||p_ee - c_hat_j|| (m, Eq. 12's left side),
+    and ``guard``, ``"handoff"`` for entry into H_j or ``"budget"``).
+    """
+
+    def __init__(
+        self,
+        grasp_policy: Policy,
+        place_policy: Policy,
+        config: TransportConfig,
+        grasp_instruction: str,
+        place_instruction: str,
+    ):
+        for name, p in (("grasp_policy", grasp_policy), ("place_policy", place_policy)):
+            if not isinstance(p, Policy):
+                raise TypeError(f"{name} must implement infer(obs) and reset(), got {type(p).__name__}")
+        for name, s in (("grasp_instruction", grasp_instruction), ("place_instruction", place_instruction)):
+            if not (isinstance(s, str) and s.strip()):
+                raise ValueError(f"{name} must be a non-empty string, got {s!r}")
+        self.config = config
+        self._policies = {Mode.GRASP: grasp_policy, Mode.PLACE: place_policy}
+        self._instructions = {Mode.GRASP: grasp_instruction, Mode.PLACE: place_instruction}
+        self._budgets = {Mode.APP: config.N_app, Mode.GRASP: config.N_grasp,
+                         Mode.TRANS: config.N_trans, Mode.PLACE: config.N_place}
+        self.mode: Mode | None = None  # None until reset
+
+    # ---------------------------------------------------------------------------------------
+    def reset(self, obs: dict) -> None:
+        """Start an episode in ``app`` at t = 0; record the object's resting height (m) from ``obs``."""
+        self.rest_z = float(_vec3(obs, OBJECT_CENTER)[2])
+        self.t = 0
+        self.mode = Mode.APP
+        self.t_mode = 0  # t_m, the entry time of the current mode
+        self._queue: list[np.ndarray] = []
+        for p in self._policies.values():
+            p.reset()
+        self.steps_per_mode = {m.value: 0 for m in _NEXT}
+        self.queries = 0
+        self.mode_timeline: list[tuple[int, str]] = [(0, Mode.APP.value)]
+        self.handoffs: list[dict] = []
+
+    @property
+    def done(self) -> bool:
+        """True once the episode reached ``end``."""
+        return self.mode is Mode.END
+
+    def needs_pixels(self) -> bool:
+        """True iff the next :meth:`act` queries a local policy (learned mode, empty action queue).
+
+        Call it after :meth:`advance`, which may have just entered a learned mode.
+        """
+        return self.mode in _LEARNED and not self._queue
+
+    def _target(self, obs: dict) -> np.ndarray:
+        """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""
+        if self.mode is Mode.APP:
+            return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o())
+        return handoff_position(_vec3(obs, BASKET_CENTER), self.config.delta_b())
+
+    def _guard(self, obs: dict, success: bool) -> str | None:
+        """Which guard of Eq. 11 fires for the current mode at time t, or None."""
+        if self.mode in (Mode.APP, Mode.TRANS):
+            if in_handoff_set(_vec3(obs, EEF_POS), self._target(obs), self.config.epsilon):
+                return "handoff"
+        elif self.mode is Mode.GRASP:
+            if _vec3(obs, OBJECT_CENTER)[2] >= self.rest_z + self.config.lift_margin:
+                return "lift"
+        elif success:
+            return "success"
+        if self.t - self.t_mode >= self._budgets[self.mode]:  # B_m = 1[t - t_m >= N_m]
+            return "budget"
+        return None
+
+    def advance(self, obs: dict, success: bool = False) -> Mode:
+        """Apply the guards of Eq. 11 at time t; returns the (possibly new) mode.
+
+        Guards are applied until none fires, so one step may pass through several modes (e.g. a
+        handoff into place when the task already succeeded). ``success`` is the official predicate.
+        """
+        self._require_reset()
+        while self.mode is not Mode.END:
+            guard = self._guard(obs, success)
+            if guard is None:
+                break
+            if self.mode in (Mode.APP, Mode.TRANS):
+                p_ee, target = _vec3(obs, EEF_POS), self._target(obs)
+                center = _vec3(obs, OBJECT_CENTER if self.mode is Mode.APP else BASKET_CENTER)
+                self.handoffs.append({
+                    "mode": self.mode.value, "t": self.t, "p_ee": p_ee.tolist(), "target": target.tolist(),
+                    "error": float(np.linalg.norm(p_ee - target)), "guard": guard,
+                    # ||p_ee - c_hat_j||: the left side of Eq. 12 (c_hat = c in simulation)
+                    "center": center.tolist(), "center_distance": float(np.linalg.norm(p_ee - center)),
+                })
+            self.mode = _NEXT[self.mode]
+            self.t_mode = self.t
+            self._queue = []  # a learned mode re-queries its policy on entry
+            self.mode_timeline.append((self.t, self.mode.value))
+        return self.mode
+
+    def act(self, obs: dict) -> np.ndarray:
+        """The action a_t of Eq. 10 for the current mode, (7,) LIBERO OSC_POSE; then t += 1.
+
+        Controller modes evaluate kappa_j every step; learned modes execute the first n_act actions
+        of each chunk before re-querying, with ``obs[PROMPT]`` replaced by the phase instruction.
+        """
+        self._require_reset()
+        if self.mode is Mode.END:
+            raise RuntimeError("the episode has ended (mode 'end'); call reset(obs) to start another")
+        if self.mode in _LEARNED:
+            if not self._queue:
+                query = dict(obs)
+                query[PROMPT] = self._instructions[self.mode]
+                reply = self._policies[self.mode].infer(query)
+                chunk = check_actions(reply["actions"], who=f"{self.mode.value} policy")
+                self.queries += 1
+                self._queue = list(chunk[: self.config.n_act])
+            action = self._queue.pop(0)
+        else:
+            action = controller_action(
+                self._target(obs), _vec3(obs, EEF_POS), self.config.K_p, self.config.S,
+                gripper_open=self.mode is Mode.APP,
+            )
+        self.steps_per_mode[self.mode.value] += 1
+        self.t += 1
+        return action
+
+    def _require_reset(self) -> None:
+        if self.mode is None:
+            raise RuntimeError("call reset(obs) before advance() or act()")

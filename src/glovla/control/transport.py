@@ -1,0 +1,117 @@
+"""The transport controller of Sec. III-C (Eqs. 7-9) and the coverage bound of Sec. III-D (Eq. 12).
+
+Positions are world-frame (3,) arrays in meters. Actions are LIBERO OSC_POSE (7,) arrays: three
+normalized position deltas in [-1, 1], three rotation deltas (always zero here) and the gripper
+(-1 open, +1 close, converted from the paper's g by :func:`glovla.gripper.paper_to_libero`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from glovla.constants import ACTION_DIM, OSC_POS_SCALE_M
+from glovla.gripper import paper_to_libero
+
+
+@dataclass(frozen=True)
+class TransportConfig:
+    """Spatial parameters, gains and step budgets of the transport controller and switching policy.
+
+    Attributes:
+        rho_o: horizontal grasp-approach offset from the object center, (x, y) m.
+        z_g: grasp approach height above the object center, m. delta_o = (rho_o, z_g).
+        rho_b: horizontal placement offset from the basket center, (x, y) m.
+        z_p: place approach height above the basket center, m. delta_b = (rho_b, z_p).
+        epsilon: handoff tolerance epsilon_o = epsilon_b, m (Eq. 9).
+        K_p: proportional gain, dimensionless (Eq. 8).
+        S: robosuite OSC output scale, m per unit command (Eq. 8).
+        N_app, N_grasp, N_trans, N_place: step budgets N_m of the four modes (Eq. 11).
+        lift_margin: the object counts as lifted once raised this far above its resting height, m.
+        n_act: actions executed from each learned-policy chunk before re-querying.
+    """
+
+    rho_o: tuple[float, float] = (0.0, 0.0)
+    z_g: float = 0.10
+    rho_b: tuple[float, float] = (0.0, 0.0)
+    z_p: float = 0.15
+    epsilon: float = 0.02
+    K_p: float = 1.0
+    S: float = OSC_POS_SCALE_M
+    N_app: int = 120
+    N_grasp: int = 80
+    N_trans: int = 120
+    N_place: int = 60
+    lift_margin: float = 0.05
+    n_act: int = 8
+
+    def __post_init__(self):
+        for name in ("rho_o", "rho_b"):
+            value = getattr(self, name)
+            if len(value) != 2 or not all(math.isfinite(v) for v in value):
+                raise ValueError(f"TransportConfig.{name} must be two finite floats (x, y), m; got {value!r}")
+        for name in ("z_g", "z_p"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"TransportConfig.{name} must be finite, got {getattr(self, name)!r}")
+        for name in ("epsilon", "K_p", "S", "lift_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"TransportConfig.{name} must be finite and > 0, got {value!r}")
+        for name in ("N_app", "N_grasp", "N_trans", "N_place", "n_act"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"TransportConfig.{name} must be an int >= 1, got {value!r}")
+
+    def delta_o(self) -> np.ndarray:
+        """Grasp handoff offset delta_o = (rho_o, z_g), (3,) m."""
+        return np.array([*self.rho_o, self.z_g], dtype=float)
+
+    def delta_b(self) -> np.ndarray:
+        """Place handoff offset delta_b = (rho_b, z_p), (3,) m."""
+        return np.array([*self.rho_b, self.z_p], dtype=float)
+
+
+def _vec3(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite (3,) position in m, got {value!r}")
+    return arr
+
+
+def handoff_position(c_hat, delta) -> np.ndarray:
+    """Eq. 7: p^h_j = c_hat_j + delta_j. c_hat (3,) m, delta (3,) m -> (3,) m."""
+    return _vec3("c_hat", c_hat) + _vec3("delta", delta)
+
+
+def controller_action(p_h, p_ee, K_p: float, S: float, gripper_open: bool) -> np.ndarray:
+    """kappa_j of Eq. 10: the clipped proportional law of Eq. 8 plus a fixed gripper command.
+
+    a^xyz = clip(S^-1 K_p (p_h - p_ee), -1, 1) per axis; rotation deltas are zero; the gripper is
+    g_bar_o = 1 (open, LIBERO -1) during approach and g_bar_b = 0 (closed, LIBERO +1) during
+    transport. p_h, p_ee (3,) m; K_p dimensionless; S m -> (7,) action.
+    """
+    action = np.zeros(ACTION_DIM)
+    action[:3] = np.clip(K_p / S * (_vec3("p_h", p_h) - _vec3("p_ee", p_ee)), -1.0, 1.0)  # Eq. 8
+    action[6] = paper_to_libero(1.0 if gripper_open else 0.0)  # Eq. 10: g_bar_o = 1, g_bar_b = 0
+    return action
+
+
+def in_handoff_set(p_ee, p_h, epsilon: float) -> bool:
+    """Eq. 9: p_ee in H_j = {p : ||p - p^h_j||_2 <= epsilon_j} (boundary included). Positions (3,) m."""
+    return bool(np.linalg.norm(_vec3("p_ee", p_ee) - _vec3("p_h", p_h)) <= epsilon)
+
+
+def coverage_bound(epsilon: float, eta: float, delta) -> float:
+    """Eq. 12 right side: epsilon_j + eta_j + ||delta_j||_2, m.
+
+    The largest distance from the true center c_j at which an H_j-triggered handoff can occur when
+    the center estimate is within eta_j of c_j. epsilon, eta m; delta (3,) m.
+    """
+    return float(epsilon + eta + np.linalg.norm(_vec3("delta", delta)))
+
+
+def covers(epsilon: float, eta: float, delta, r: float) -> bool:
+    """True iff every H_j-triggered handoff lies inside the extraction region of radius r (Eq. 12)."""
+    return coverage_bound(epsilon, eta, delta) <= r

@@ -1,0 +1,121 @@
+"""One evaluation episode of GloVLA or FullVLA, returning the episode record of shared/DESIGN.md.
+
+Both methods run through the same loop, the same simulator, action space, step limit and success
+predicate; they differ only in the controller that picks each action:
+
+- ``glovla``: :class:`~glovla.control.HybridPolicy` (transport controller + local grasp / place policies);
+- ``fullvla``: :class:`~glovla.control.fullvla.FullVLAController` (one policy, original instruction).
+
+Pixels are rendered only on steps where a learned policy is queried (or on every step when a video
+is recorded), so controller steps cost physics only.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+
+from glovla import constants as K
+from glovla.control.fullvla import FullVLAController
+from glovla.control.switching import HybridPolicy
+from glovla.control.transport import TransportConfig
+from glovla.policies.base import Policy
+from glovla.policies.wrappers import TimedPolicy
+from glovla.sim import LiberoSim, get_task
+
+METHODS = ("glovla", "fullvla")
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Settings of one episode.
+
+    Attributes:
+        method: ``"glovla"`` or ``"fullvla"``.
+        transport: offsets, tolerance, gains, budgets and n_act (n_act is used by both methods).
+        max_steps: step limit after warm-up; ``None`` = the suite's (280 for LIBERO-Object).
+        record_video: render the agentview on every step and return the frames.
+    """
+
+    method: str = "glovla"
+    transport: TransportConfig = TransportConfig()
+    max_steps: int | None = None
+    record_video: bool = False
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+
+
+def build_controller(method: str, task, policies: dict[str, Policy], transport: TransportConfig):
+    """The stepping controller for ``method``; ``policies`` holds ``grasp`` and ``place`` (glovla)
+    or ``full`` (fullvla)."""
+    task = get_task(task)
+    need = ("grasp", "place") if method == "glovla" else ("full",)
+    missing = [k for k in need if k not in policies]
+    if missing:
+        raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
+    if method == "glovla":
+        return HybridPolicy(policies["grasp"], policies["place"], transport,
+                            task.grasp_instruction, task.place_instruction)
+    return FullVLAController(policies["full"], task.instruction, n_act=transport.n_act)
+
+
+def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
+                config: EpisodeConfig | None = None, seed: int = 0, policy_id: str = "",
+                scene: str | None = None) -> dict:
+    """Run one episode; returns its record (and ``video`` frames, (T, S, S, 3) uint8, if recorded).
+
+    A policy or simulator failure is caught and recorded in ``error`` (with ``success = False``
+    and the traceback in ``traceback``), so that callers can report it apart from a plain failure.
+    """
+    config = config or EpisodeConfig()
+    task = get_task(task)
+    timed = {k: TimedPolicy(p) for k, p in policies.items()}
+    max_steps = config.max_steps or task.suite_spec.max_steps
+    record = {
+        "suite": task.suite, "scene": scene, "task": task.short_name, "init_index": int(init_index),
+        "seed": int(seed), "method": config.method, "policy_id": policy_id, "success": False, "steps": 0,
+        "steps_per_mode": {}, "mode_timeline": [], "policy_queries": 0, "policy_time_s": 0.0, "renders": 0,
+        "handoffs": [], "wall_s": 0.0, "error": None,
+    }
+    frames = []
+    t0 = time.perf_counter()
+    renders0 = sim.renders
+    np.random.seed(seed % (2**32))  # for policies that sample with numpy's global generator
+    ctrl = None
+    try:
+        ctrl = build_controller(config.method, task, timed, config.transport)
+        obs = sim.reset(task, init_index)
+        ctrl.reset(obs)
+        success = sim.success()
+        while sim.t < max_steps and not success:
+            ctrl.advance(obs, success)
+            if ctrl.done:
+                break
+            if ctrl.needs_pixels() or config.record_video:
+                obs = sim.observe(pixels=True)
+                if config.record_video:
+                    frames.append(obs[K.IMAGE])
+            sim.step(ctrl.act(obs))
+            obs = sim.observe()
+            success = sim.success()
+        record["success"] = bool(success)
+    except Exception as exc:  # recorded, never silently counted as a plain failure
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        record["traceback"] = traceback.format_exc(limit=8)
+    record["steps"] = int(sim.t) if sim._task is not None else 0
+    if ctrl is not None and hasattr(ctrl, "steps_per_mode"):
+        record["steps_per_mode"] = dict(ctrl.steps_per_mode)
+        record["mode_timeline"] = [list(x) for x in ctrl.mode_timeline]
+        record["handoffs"] = [dict(h) for h in ctrl.handoffs]
+    record["policy_queries"] = int(sum(p.queries for p in timed.values()))
+    record["policy_time_s"] = round(sum(p.seconds for p in timed.values()), 6)
+    record["renders"] = int(sim.renders - renders0)
+    record["wall_s"] = round(time.perf_counter() - t0, 4)
+    if config.record_video:
+        record["video"] = np.asarray(frames)
+    return record

@@ -1,0 +1,215 @@
+"""Running the scripted expert: one episode, recorded or not, and the per-task success table."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from glovla import constants as K
+from glovla.expert.scripted import ScriptedExpert
+from glovla.parallel import worker_state
+from glovla.sim import LiberoSim, SimConfig, get_task
+
+
+def episode_seed(base_seed: int, task_index: int, init_index: int) -> int:
+    """Deterministic per-episode seed, independent of worker count and job order."""
+    return int(np.random.SeedSequence([int(base_seed), int(task_index), int(init_index)]).generate_state(1)[0])
+
+
+@dataclass
+class Trajectory:
+    """Per-step arrays of one expert episode (T steps; index t is the state before action t)."""
+
+    actions: list = field(default_factory=list)
+    states: list = field(default_factory=list)
+    eef_pos: list = field(default_factory=list)
+    eef_quat: list = field(default_factory=list)
+    state8: list = field(default_factory=list)
+    gripper_qpos: list = field(default_factory=list)
+    joint_pos: list = field(default_factory=list)
+    object_center: list = field(default_factory=list)
+    basket_center: list = field(default_factory=list)
+    image: list = field(default_factory=list)
+    wrist_image: list = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if len(v)}
+
+
+def run_expert_episode(
+    sim: LiberoSim,
+    task,
+    init_index: int,
+    seed: int,
+    record: bool = False,
+    pixels: bool = False,
+    max_steps: int | None = None,
+    settle_steps: int = 5,
+) -> tuple[dict, Trajectory | None]:
+    """Run the expert from official init state ``init_index``; stop at success (+ settle steps).
+
+    Returns ``(result, trajectory)``; ``trajectory`` is ``None`` unless ``record``. The result holds
+    ``success``, ``steps`` and the expert's sampled parameters.
+    """
+    task = get_task(task)
+    max_steps = max_steps or task.suite_spec.max_steps
+    t0 = time.perf_counter()
+    obs = sim.reset(task, init_index)
+    expert = ScriptedExpert(sim, seed=seed)
+    traj = Trajectory() if record else None
+    success, after = False, 0
+    steps = 0
+    for steps in range(1, max_steps + 1):
+        if record and pixels:
+            obs = sim.observe(pixels=True)
+        action = expert.infer(obs)["actions"][0]
+        if record:
+            traj.actions.append(action)
+            traj.states.append(sim.get_state())
+            traj.eef_pos.append(obs[K.EEF_POS])
+            traj.eef_quat.append(obs[K.EEF_QUAT])
+            traj.state8.append(obs[K.STATE])
+            traj.gripper_qpos.append(obs[K.GRIPPER_QPOS])
+            traj.joint_pos.append(sim.joint_pos())
+            traj.object_center.append(obs[K.OBJECT_CENTER])
+            traj.basket_center.append(obs[K.BASKET_CENTER])
+            if pixels:
+                traj.image.append(obs[K.IMAGE])
+                traj.wrist_image.append(obs[K.WRIST_IMAGE])
+        sim.step(action)
+        obs = sim.observe()
+        if success or sim.success():
+            success = True
+            after += 1
+            if after > settle_steps:
+                break
+    result = {
+        "task": task.short_name,
+        "init_index": int(init_index),
+        "seed": int(seed),
+        "success": bool(success),
+        "steps": int(steps),
+        "wall_s": round(time.perf_counter() - t0, 3),
+        "params": {k: round(v, 5) for k, v in expert.params.items()},
+        "yaw_change": round(float(expert.yaw_change), 4),
+    }
+    return result, traj
+
+
+def _worker_sim(image_size: int = 128) -> LiberoSim:
+    st = worker_state()
+    if st.get("sim") is None or st["sim"].config.image_size != image_size:
+        st["sim"] = LiberoSim(SimConfig(image_size=image_size))
+    return st["sim"]
+
+
+def expert_eval_job(job: dict) -> dict:
+    """Worker entry point for ``glovla expert eval`` (JSON in, JSON out)."""
+    sim = _worker_sim()
+    result, _ = run_expert_episode(sim, job["task"], job["init_index"], job["seed"])
+    return result
+
+
+def summarize(results: list[dict]) -> dict[str, dict]:
+    """Per-task success table: ``{task: {"episodes", "successes", "success_rate", "mean_steps"}}``."""
+    table: dict[str, dict] = {}
+    for r in results:
+        row = table.setdefault(r["task"], {"episodes": 0, "successes": 0, "steps": []})
+        row["episodes"] += 1
+        row["successes"] += int(r["success"])
+        row["steps"].append(r["steps"])
+    for row in table.values():
+        row["success_rate"] = row["successes"] / row["episodes"]
+        row["mean_steps"] = float(np.mean(row.pop("steps")))
+    return table
+
+
+def demo_job(job: dict) -> dict:
+    """Worker entry point for ``glovla demos generate``: record one episode into a shard file."""
+    from glovla.expert.recording import file_attrs, write_demos
+
+    sim = _worker_sim(job["image_size"])
+    result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True)
+    result["k"] = job["k"]
+    if result["success"]:
+        task = get_task(job["task"])
+        write_demos(job["shard"], file_attrs(task, job["image_size"]), [(result, traj.arrays())])
+    return result
+
+
+def generate_demos(
+    task,
+    num: int,
+    out_dir,
+    image_size: int = 128,
+    seed: int = 0,
+    workers: int = 1,
+    progress: bool = True,
+    max_attempts_factor: float = 2.0,
+) -> tuple[str, list[dict]]:
+    """Record ``num`` successful expert demos of ``task`` into ``out_dir/<task>_demo.hdf5``.
+
+    Episode ``k`` starts from official init state ``k mod 50`` with seed ``episode_seed(seed, task, k)``;
+    failed episodes are replaced by further ones (up to ``max_attempts_factor * num`` in all).
+    Shards are written by the workers and merged here; the output appears atomically at the end.
+    Returns the output path and the per-episode results.
+    """
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    import h5py
+    from tqdm import tqdm
+
+    from glovla.expert.recording import file_attrs
+    from glovla.parallel import run_jobs
+
+    task = get_task(task)
+    if num < 1:
+        raise ValueError(f"num must be >= 1, got {num}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out_path = out_dir / f"{task.short_name}_demo.hdf5"
+    n_init = task.suite_spec.num_init_states
+    shard_dir = Path(tempfile.mkdtemp(prefix=".shards-", dir=out_dir))
+    results: list[dict] = []
+    try:
+        next_k, max_k = 0, int(np.ceil(max_attempts_factor * num))
+        bar = tqdm(total=num, desc=f"demos {task.short_name}", unit="demo", disable=not progress)
+        ok: dict[int, dict] = {}
+        while len(ok) < num and next_k < max_k:
+            batch = range(next_k, min(max_k, next_k + (num - len(ok))))
+            next_k = batch.stop
+            jobs = [
+                {"task": task.short_name, "k": k, "init_index": k % n_init, "seed": episode_seed(seed, task.index, k),
+                 "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5")}
+                for k in batch
+            ]
+            for r in run_jobs(demo_job, jobs, workers=workers):
+                results.append(r)
+                if r["success"]:
+                    ok[r["k"]] = r
+                    bar.update(1)
+        bar.close()
+        if len(ok) < num:
+            raise RuntimeError(f"only {len(ok)} of {num} demos succeeded in {next_k} attempts for {task.short_name}")
+        keep = sorted(ok)[:num]
+        from glovla.io import atomic_path
+
+        with atomic_path(out_path, suffix=".hdf5.tmp") as tmp:
+            with h5py.File(tmp, "w") as dst:
+                data = dst.create_group("data")
+                for key, val in file_attrs(task, image_size).items():
+                    data.attrs[key] = val
+                total = 0
+                for i, k in enumerate(keep):
+                    with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
+                        src.copy(src["data/demo_0"], data, name=f"demo_{i}")
+                        total += int(src["data/demo_0"].attrs["num_samples"])
+                data.attrs["total"] = total
+    finally:
+        shutil.rmtree(shard_dir, ignore_errors=True)
+    results.sort(key=lambda r: r["k"])
+    return str(out_path), results

@@ -1,0 +1,295 @@
+"""A privileged scripted pick-and-place expert for LIBERO-Object.
+
+It reads the target's and the basket's poses and bounding boxes from the simulator (privileged
+information no learned policy gets) and acts in the same 7D OSC_POSE action space, through the same
+:class:`~glovla.sim.LiberoSim`, as every other policy. It implements the policy interface and
+returns one action per query (H = 1).
+
+A demo is a sequence of phases, each a proportional move to a waypoint (or a gripper wait):
+
+    via -> hover -> pregrasp -> descend -> close -> lift -> carry -> lower -> release -> retreat
+
+``start_phase`` lets it start later in that sequence: the oracle local policies of
+:mod:`glovla.policies.oracle` start at ``pregrasp`` (grasp) and ``lower`` (place).
+
+Seeded variation (:class:`ExpertConfig` ranges; one ``numpy`` generator per episode) changes the
+approach path (a lateral via point), the speed, the hover, grasp and release heights and the
+place point inside the basket, so that 50 demos of a task are not 50 copies of one trajectory;
+the same seed reproduces a demo exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from glovla import constants as K
+from glovla.gripper import LIBERO_CLOSE, LIBERO_OPEN
+from glovla.policies.base import BasePolicy
+
+#: Distance from the grip site down to the fingertips of the Panda gripper, m (measured in LIBERO).
+FINGERTIP_BELOW_SITE_M = 0.011
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Gains, tolerances and the seeded variation ranges of :class:`ScriptedExpert` (units: m, steps).
+
+    Each ``*_range`` is a closed interval ``(low, high)`` sampled uniformly once per episode.
+    """
+
+    kp: float = 1.2  #: vertical proportional gain (dimensionless), a = clip(kp * err / 0.05 m)
+    kp_xy: float = 2.0  #: horizontal proportional gain (stiffer: lateral errors matter at grasp)
+    descend_speed: float = 0.6  #: cap on |a| for the final descent onto the object
+    pregrasp_above_top: float = 0.015  #: fingertips above the object top before the final descent, m
+    tol_pregrasp_xy: float = 0.005
+    finger_reach_m: float = 0.05  #: half-distance between open fingertips incl. pads, m
+    max_grasp_width_m: float = 0.072  #: widest object extent the open gripper closes on, m
+    min_clearance_m: float = 0.03  #: fingertip clearance to neighbours below which the expert yaws
+    k_rot: float = 0.6  #: gain holding the start orientation, a_rot = clip(k_rot * err / 0.5 rad)
+    speed_range: tuple[float, float] = (0.7, 1.0)  #: cap on |a_xyz| per axis
+    via_lateral_range: tuple[float, float] = (-0.06, 0.06)  #: via-point offset across the path, m
+    via_height_range: tuple[float, float] = (0.0, 0.05)  #: via point above the start height, m
+    hover_above_top_range: tuple[float, float] = (0.06, 0.10)  #: hover height above object top, m
+    grasp_height_frac_range: tuple[float, float] = (0.45, 0.65)  #: grasp height / object height
+    grasp_min_above_floor: float = 0.014  #: lowest grip-site height above the object bottom, m
+    place_offset_range: tuple[float, float] = (-0.02, 0.02)  #: place point xy offset from basket center, m
+    release_above_rim_range: tuple[float, float] = (0.02, 0.05)  #: object bottom above basket rim, m
+    carry_above_rim: float = 0.06  #: object bottom above the basket rim while carrying, m
+    lift_height: float = 0.24  #: grip-site height after grasping (before clearance check), m
+    tol_via: float = 0.03
+    tol_hover_xy: float = 0.008
+    tol_hover_z: float = 0.02
+    tol_descend: float = 0.008
+    tol_carry_xy: float = 0.015
+    tol_place: float = 0.015
+    close_steps: int = 12
+    release_steps: int = 12
+    phase_budget: int = 60  #: no phase may take more steps than this
+
+
+_PHASES = ("via", "hover", "pregrasp", "descend", "close", "lift", "carry", "lower", "release", "retreat", "done")
+
+
+def _axis_angle_between(r_target: np.ndarray, r_cur: np.ndarray) -> np.ndarray:
+    """World-frame axis-angle (3,) rad of the rotation taking ``r_cur`` to ``r_target``."""
+    r = r_target @ r_cur.T
+    cos = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
+    angle = float(np.arccos(cos))
+    if angle < 1e-6:
+        return np.zeros(3)
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(angle))
+    return axis * angle
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _xy_box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Distance in xy from point ``p`` to the axis-aligned box [lo, hi] (0 inside)."""
+    d = np.maximum(np.maximum(lo[:2] - p[:2], p[:2] - hi[:2]), 0.0)
+    return float(np.linalg.norm(d))
+
+
+def _quat_xyzw_to_mat(q) -> np.ndarray:
+    x, y, z, w = np.asarray(q, dtype=float)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+class ScriptedExpert(BasePolicy):
+    """Privileged pick-and-place expert (one action per query).
+
+    Args:
+        sim: the :class:`~glovla.sim.LiberoSim` it acts in (read for object and basket boxes).
+        seed: seeds the per-episode variation; ``reset(seed)`` may change it.
+        config: :class:`ExpertConfig`.
+    """
+
+    def __init__(self, sim, seed: int = 0, config: ExpertConfig | None = None, start_phase: str = "via"):
+        if start_phase not in _PHASES:
+            raise ValueError(f"start_phase must be one of {_PHASES}, got {start_phase!r}")
+        self.sim = sim
+        self.config = config or ExpertConfig()
+        self.seed = int(seed)
+        self.start_phase = start_phase
+        self.reset()
+
+    # -------------------------------------------------------------- episode state
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.seed = int(seed)
+        c = self.config
+        rng = np.random.default_rng(self.seed)
+        u = lambda r: float(rng.uniform(*r))  # noqa: E731
+        self.params = {
+            "speed": u(c.speed_range),
+            "via_lateral": u(c.via_lateral_range),
+            "via_height": u(c.via_height_range),
+            "hover_above_top": u(c.hover_above_top_range),
+            "grasp_height_frac": u(c.grasp_height_frac_range),
+            "place_dx": u(c.place_offset_range),
+            "place_dy": u(c.place_offset_range),
+            "release_above_rim": u(c.release_above_rim_range),
+        }
+        self.phase = self.start_phase
+        self.phase_steps = 0
+        self._r_hold: np.ndarray | None = None
+        self._start: np.ndarray | None = None
+        self._grasp_offset: float | None = None  # grip-site height above the object bottom at grasp
+        self.grasp_shift = np.zeros(2)  # grasp point minus object center in xy, m
+        self.yaw_change = 0.0  # gripper yaw change chosen for the grasp, rad
+        self.phase_log: list[str] = []
+
+    # -------------------------------------------------------------- geometry
+    def _targets(self, obs) -> dict[str, np.ndarray]:
+        c, p = self.config, self.params
+        lo, hi = self.sim.object_bounds()
+        blo, bhi = self.sim.basket_bounds()
+        obj_c = np.asarray(obs[K.OBJECT_CENTER]).copy()
+        if self._grasp_offset is None:  # until the grasp, aim at the chosen grasp point
+            obj_c[:2] += self.grasp_shift
+        bas_c = np.asarray(obs[K.BASKET_CENTER])
+        height = float(hi[2] - lo[2])
+        grasp_off = self._grasp_offset
+        if grasp_off is None:
+            grasp_off = max(p["grasp_height_frac"] * height, c.grasp_min_above_floor)
+        hover_z = hi[2] + p["hover_above_top"]
+        start = self._start
+        # Via point: halfway to the hover point, offset sideways (perpendicular to the path in xy).
+        hover = np.array([obj_c[0], obj_c[1], hover_z])
+        d = hover[:2] - start[:2]
+        n = np.array([-d[1], d[0]]) / (np.linalg.norm(d) + 1e-9)
+        via = np.r_[(start[:2] + hover[:2]) / 2.0 + p["via_lateral"] * n, max(start[2], hover_z) + p["via_height"]]
+        rim = float(bhi[2])
+        carry_z = rim + c.carry_above_rim + grasp_off
+        place_xy = bas_c[:2] + np.array([p["place_dx"], p["place_dy"]])
+        return {
+            "via": via,
+            "hover": hover,
+            "pregrasp": np.array([obj_c[0], obj_c[1], hi[2] + c.pregrasp_above_top + FINGERTIP_BELOW_SITE_M]),
+            "descend": np.array([obj_c[0], obj_c[1], lo[2] + grasp_off]),
+            "lift": np.array([np.nan, np.nan, max(c.lift_height, carry_z)]),
+            "carry": np.r_[place_xy, max(c.lift_height, carry_z)],
+            "lower": np.r_[place_xy, rim + p["release_above_rim"] + grasp_off],
+            "retreat": np.r_[place_xy, max(c.lift_height, carry_z) + 0.03],
+        }
+
+    def _move(self, eef, target, rot_cmd, grip, speed: float | None = None) -> np.ndarray:
+        c, p = self.config, self.params
+        err = np.where(np.isnan(target), 0.0, target - eef)
+        gain = np.array([c.kp_xy, c.kp_xy, c.kp])
+        cap = p["speed"] if speed is None else min(speed, p["speed"])
+        a_xyz = np.clip(gain * err / K.OSC_POS_SCALE_M, -cap, cap)
+        return np.r_[a_xyz, rot_cmd, grip]
+
+    def _choose_yaw(self, obs) -> float:
+        """Yaw change (rad, about world z) for the grasp: the fingers must fit across the object
+        and clear the neighbouring objects; prefer no rotation."""
+        c = self.config
+        t1, t2 = self.sim.fingertips()
+        axis0 = (t2 - t1)[:2] / (np.linalg.norm((t2 - t1)[:2]) + 1e-9)
+        corners = self.sim.object_corners()[:, :2]
+        center = np.asarray(obs[K.OBJECT_CENTER])[:2]
+        others = list(self.sim.other_object_bounds().values())
+        best, best_score, best_shift = 0.0, -np.inf, np.zeros(2)
+        for dpsi in np.deg2rad([0.0, 45.0, -45.0, 90.0, -90.0, 22.5, -22.5, 67.5, -67.5]):
+            axis = _rot_z(dpsi)[:2, :2] @ axis0
+            proj = corners @ axis
+            if proj.max() - proj.min() > c.max_grasp_width_m:
+                continue
+            perp = np.array([-axis[1], axis[0]])
+            along = (corners - center) @ perp  # object extent across the fingers' closing line
+            for shift in (0.0, 0.01, -0.01, 0.02, -0.02, 0.03, -0.03):
+                if not (along.min() + 0.01 <= shift <= along.max() - 0.01) and shift != 0.0:
+                    continue
+                grasp = center + shift * perp
+                tips = [grasp + s * c.finger_reach_m * axis for s in (-1.0, 1.0)]
+                clearance = min((_xy_box_distance(p, lo, hi) for p in tips for lo, hi in others), default=1.0)
+                score = min(clearance, c.min_clearance_m) - 1e-3 * abs(dpsi) - 0.05 * abs(shift)
+                if score > best_score:
+                    best, best_score, best_shift = float(dpsi), score, shift * perp
+        self.yaw_change = best
+        self.grasp_shift = best_shift
+        return best
+
+    # -------------------------------------------------------------- policy interface
+    def infer(self, obs: dict) -> dict:
+        c = self.config
+        eef = np.asarray(obs[K.EEF_POS], dtype=float)
+        r_cur = _quat_xyzw_to_mat(obs[K.EEF_QUAT])
+        if self._r_hold is None:
+            self._start = eef.copy()
+            grasping_ahead = _PHASES.index(self.phase) <= _PHASES.index("pregrasp")
+            self._r_hold = (_rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_cur
+        rot = np.clip(c.k_rot * _axis_angle_between(self._r_hold, r_cur) / K.OSC_ROT_SCALE_RAD, -1.0, 1.0)
+        tg = self._targets(obs)
+
+        def dist(key, xy_only=False):
+            t = tg[key]
+            e = np.where(np.isnan(t), 0.0, t - eef)
+            return float(np.linalg.norm(e[:2] if xy_only else e))
+
+        # Guards: advance the phase (possibly several in one step) before acting.
+        while True:
+            ph, n = self.phase, self.phase_steps
+            over = n >= c.phase_budget
+            nxt = None
+            if ph == "via" and (dist("via") < c.tol_via or over):
+                nxt = "hover"
+            elif ph == "hover" and (
+                (dist("hover", True) < c.tol_hover_xy and abs(tg["hover"][2] - eef[2]) < c.tol_hover_z) or over
+            ):
+                nxt = "pregrasp"
+            elif ph == "pregrasp" and (
+                (dist("pregrasp", True) < c.tol_pregrasp_xy and abs(tg["pregrasp"][2] - eef[2]) < c.tol_hover_z)
+                or over
+            ):
+                nxt = "descend"
+            elif ph == "descend" and (dist("descend") < c.tol_descend or over):
+                lo, _ = self.sim.object_bounds()
+                self._grasp_offset = float(eef[2] - lo[2])
+                nxt = "close"
+            elif ph == "close" and n >= c.close_steps:
+                nxt = "lift"
+            elif ph == "lift" and (abs(tg["lift"][2] - eef[2]) < 0.02 or over):
+                nxt = "carry"
+            elif ph == "carry" and (dist("carry", True) < c.tol_carry_xy or over):
+                nxt = "lower"
+            elif ph == "lower" and (dist("lower") < c.tol_place or over):
+                nxt = "release"
+            elif ph == "release" and n >= c.release_steps:
+                nxt = "retreat"
+            elif ph == "retreat" and (dist("retreat") < 0.02 or over):
+                nxt = "done"
+            if nxt is None:
+                break
+            self.phase, self.phase_steps = nxt, 0
+            tg = self._targets(obs)
+
+        ph = self.phase
+        if ph in ("via", "hover", "pregrasp"):
+            a = self._move(eef, tg[ph], rot, LIBERO_OPEN)
+        elif ph == "descend":
+            a = self._move(eef, tg[ph], rot, LIBERO_OPEN, speed=c.descend_speed)
+        elif ph == "close":
+            a = self._move(eef, tg["descend"], rot, LIBERO_CLOSE) * np.r_[0, 0, 0, 1, 1, 1, 1]
+        elif ph in ("lift", "carry", "lower"):
+            a = self._move(eef, tg[ph], rot, LIBERO_CLOSE)
+        elif ph == "release":
+            a = np.r_[0.0, 0.0, 0.0, rot, LIBERO_OPEN]
+        elif ph == "retreat":
+            a = self._move(eef, tg["retreat"], rot, LIBERO_OPEN)
+        else:  # done: hold still, gripper open
+            a = np.r_[0.0, 0.0, 0.0, rot, LIBERO_OPEN]
+        self.phase_steps += 1
+        self.phase_log.append(ph)
+        return {"actions": np.clip(a, -1.0, 1.0)[None, :]}

@@ -1,0 +1,236 @@
+"""Cutting grasp and place clip datasets out of full demo files (the ``glovla extract`` tool).
+
+Reads LIBERO-layout HDF5 demo files — ours, which store the per-step centers in
+``obs/object_center`` and ``obs/basket_center``, and official LIBERO ones, which store only the
+simulator ``states`` (then c_o, c_b, the end-effector position and the finger positions are
+recovered by loading each state into the simulator). Applies the rules of
+:mod:`glovla.extraction.rules` and writes, into ``OUT``:
+
+- ``grasp_clips.hdf5`` and ``place_clips.hdf5``: the clips ``tau_i[t_g0:t_g1)`` and
+  ``tau_i[t_p0:t_p1)`` in the same layout, every per-step dataset sliced alike; each clip group has
+  attributes ``instruction`` (ell_g = "pick up the <object>" or ell_p = "place it in the basket"),
+  ``phase``, ``task``, ``source_file``, ``source_demo``, ``t0``, ``t1``;
+- ``manifest.json``: every source demo's indices, clip lengths, retention and reason, and a summary
+  (retained fraction, clip-length statistics per task).
+
+All three are written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from glovla.expert.recording import DemoFileError, demo_names, open_demos
+from glovla.extraction.rules import ExtractionConfig, extract_clip_indices
+from glovla.io import atomic_path, write_json_atomic
+from glovla.sim.tasks import TASKS, TaskSpec, get_task
+
+PHASES = ("grasp", "place")
+
+
+def task_of_file(f: h5py.File) -> TaskSpec:
+    """The LIBERO-Object task a demo file belongs to: our ``task`` attribute, else LIBERO's
+    ``problem_info`` instruction or ``bddl_file_name``, else the file name."""
+    attrs = f["data"].attrs
+    if "task" in attrs:
+        return get_task(str(attrs["task"]))
+    candidates = []
+    if "problem_info" in attrs:
+        try:
+            candidates.append(str(json.loads(attrs["problem_info"]).get("language_instruction", "")))
+        except (ValueError, TypeError):
+            pass
+    for key in ("bddl_file_name", "env_name"):
+        if key in attrs:
+            candidates.append(Path(str(attrs[key])).stem)
+    candidates.append(Path(f.filename).stem.removesuffix("_demo"))
+    for c in candidates:
+        c = c.strip().lower()
+        for t in TASKS:
+            if c in (t.instruction, t.name) or t.name in c.replace(" ", "_"):
+                return t
+    raise DemoFileError(f"{f.filename}: cannot tell which LIBERO-Object task it holds (no 'task' attribute, "
+                        f"no matching instruction in problem_info, no task name in the file name)")
+
+
+def _finite(path, demo, key, arr):
+    if not np.all(np.isfinite(arr)):
+        raise DemoFileError(f"{path}: {demo}/{key}: non-finite values")
+    return arr
+
+
+def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
+    """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
+    finger_qpos (T,2), object_center (T,3), basket_center (T,3).
+
+    Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
+    """
+    path = f.filename
+    if name not in f["data"]:
+        raise DemoFileError(f"{path}: {name}: no such demo")
+    g = f["data"][name]
+    for key in ("actions",):
+        if key not in g:
+            raise DemoFileError(f"{path}: {name}/{key}: missing key")
+    actions = _finite(path, name, "actions", np.asarray(g["actions"][()], dtype=np.float64))
+    if actions.ndim != 2 or actions.shape[1] != 7:
+        raise DemoFileError(f"{path}: {name}/actions: shape {actions.shape}, expected (T, 7)")
+    T = len(actions)
+    obs = g["obs"] if "obs" in g else {}
+
+    def get(key):
+        if key in obs:
+            arr = np.asarray(obs[key][()], dtype=np.float64)
+            if len(arr) != T:
+                raise DemoFileError(f"{path}: {name}/obs/{key}: length {len(arr)} differs from actions ({T})")
+            return _finite(path, name, f"obs/{key}", arr)
+        return None
+
+    eef = get("ee_pos")
+    if eef is None and "ee_states" in obs:
+        eef = get("ee_states")[:, :3]
+    fingers = get("gripper_states")
+    obj, bas = get("object_center"), get("basket_center")
+    if obj is None or bas is None or eef is None or fingers is None:
+        if "states" not in g:
+            raise DemoFileError(f"{path}: {name}/states: missing key (needed to recover the object and basket "
+                                f"centers, which obs/object_center and obs/basket_center do not give)")
+        states = _finite(path, name, "states", np.asarray(g["states"][()], dtype=np.float64))
+        if len(states) != T:
+            raise DemoFileError(f"{path}: {name}/states: length {len(states)} differs from actions ({T})")
+        if sim is None:
+            from glovla.sim import LiberoSim
+
+            sim = LiberoSim()
+        rec = sim.signals_from_states(task, states)
+        eef = rec["eef_pos"] if eef is None else eef
+        fingers = rec["gripper_qpos"] if fingers is None else fingers
+        obj = rec["object_center"] if obj is None else obj
+        bas = rec["basket_center"] if bas is None else bas
+    if fingers.ndim != 2 or fingers.shape[1] != 2:
+        raise DemoFileError(f"{path}: {name}/obs/gripper_states: shape {fingers.shape}, expected (T, 2)")
+    return {"eef_pos": eef, "gripper_action": actions[:, 6], "finger_qpos": fingers,
+            "object_center": obj, "basket_center": bas}
+
+
+def _copy_slice(src: h5py.Group, dst: h5py.Group, sl: slice) -> int:
+    """Copy every per-step dataset of ``src`` (recursively) sliced to ``sl``; returns the length."""
+    T = int(src["actions"].shape[0])
+    n = 0
+
+    def visit(s: h5py.Group, d: h5py.Group):
+        nonlocal n
+        for key, item in s.items():
+            if isinstance(item, h5py.Group):
+                visit(item, d.create_group(key))
+            elif item.shape and item.shape[0] == T:
+                arr = item[sl]
+                kw = {}
+                if item.compression:
+                    kw = {"compression": item.compression, "compression_opts": item.compression_opts,
+                          "chunks": (1,) + arr.shape[1:] if arr.ndim > 1 and len(arr) else None}
+                d.create_dataset(key, data=arr, **kw)
+                n = len(arr)
+            else:
+                d.create_dataset(key, data=item[()])
+
+    visit(src, dst)
+    if "dones" in dst and len(dst["dones"]):
+        dones = np.zeros(len(dst["dones"]), dtype=dst["dones"].dtype)
+        dones[-1] = 1
+        dst["dones"][...] = dones
+    return n
+
+
+def _stats(lengths: list[int]) -> dict:
+    if not lengths:
+        return {"count": 0, "min": None, "mean": None, "max": None}
+    return {"count": len(lengths), "min": int(min(lengths)), "mean": round(float(np.mean(lengths)), 2),
+            "max": int(max(lengths))}
+
+
+def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=None, progress: bool = True) -> dict:
+    """Extract grasp and place clips from ``demo_files`` into ``out_dir``; returns the manifest."""
+    from tqdm import tqdm
+
+    config = config or ExtractionConfig()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows: list[dict] = []
+    outputs = {ph: out_dir / f"{ph}_clips.hdf5" for ph in PHASES}
+    with atomic_path(outputs["grasp"], suffix=".hdf5.tmp") as tmp_g, atomic_path(outputs["place"], suffix=".hdf5.tmp") as tmp_p:
+        with h5py.File(tmp_g, "w") as fg, h5py.File(tmp_p, "w") as fp:
+            dst = {"grasp": fg.create_group("data"), "place": fp.create_group("data")}
+            counts = {"grasp": 0, "place": 0}
+            totals = {"grasp": 0, "place": 0}
+            first_attrs = None
+            for path in demo_files:
+                with open_demos(path) as f:
+                    task = task_of_file(f)
+                    if first_attrs is None:
+                        first_attrs = {k: f["data"].attrs[k] for k in ("env_args", "bddl_file_content") if k in f["data"].attrs}
+                    names = demo_names(f)
+                    for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
+                        sig = demo_signals(f, name, task, sim=sim)
+                        idx = extract_clip_indices(**sig, config=config)
+                        row = {"file": str(path), "demo": name, "task": task.short_name, **idx.to_dict(),
+                               "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None}
+                        if idx.retained:
+                            for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
+                                clip = f"demo_{counts[ph]}"
+                                g = dst[ph].create_group(clip)
+                                n = _copy_slice(f["data"][name], g, sl)
+                                instr = task.grasp_instruction if ph == "grasp" else task.place_instruction
+                                g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
+                                                "task": task.short_name, "source_file": str(path),
+                                                "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
+                                counts[ph] += 1
+                                totals[ph] += n
+                                row[f"{ph}_len"] = n
+                                row[f"{ph}_clip"] = clip
+                        rows.append(row)
+            for ph, fh in (("grasp", fg), ("place", fp)):
+                d = fh["data"]
+                d.attrs["total"] = totals[ph]
+                d.attrs["phase"] = ph
+                d.attrs["r_o"] = config.r_o
+                d.attrs["r_b"] = config.r_b
+                tasks = sorted({r["task"] for r in rows if r["retained"]})
+                d.attrs["tasks"] = json.dumps(tasks)
+                if len(tasks) == 1:
+                    d.attrs["task"] = tasks[0]
+                for k, v in (first_attrs or {}).items():
+                    d.attrs[k] = v
+    per_task = {}
+    for t in sorted({r["task"] for r in rows}, key=lambda s: get_task(s).index):
+        tr = [r for r in rows if r["task"] == t]
+        kept = [r for r in tr if r["retained"]]
+        per_task[t] = {
+            "demos": len(tr),
+            "retained": len(kept),
+            "retained_fraction": len(kept) / len(tr),
+            "grasp_len": _stats([r["grasp_len"] for r in kept]),
+            "place_len": _stats([r["place_len"] for r in kept]),
+            "reasons": sorted({r["reason"] for r in tr if r["reason"]}),
+        }
+    kept = [r for r in rows if r["retained"]]
+    manifest = {
+        "config": {"r_o": config.r_o, "r_b": config.r_b, "place_tail": config.place_tail},
+        "outputs": {ph: str(p) for ph, p in outputs.items()},
+        "summary": {
+            "demos": len(rows),
+            "retained": len(kept),
+            "retained_fraction": (len(kept) / len(rows)) if rows else math.nan,
+            "grasp_len": _stats([r["grasp_len"] for r in kept]),
+            "place_len": _stats([r["place_len"] for r in kept]),
+            "per_task": per_task,
+        },
+        "demos": rows,
+    }
+    write_json_atomic(out_dir / "manifest.json", manifest)
+    return manifest

@@ -1,0 +1,50 @@
+"""The policy interface: ``infer(obs) -> {"actions": (H, 7)}`` plus ``reset()``.
+
+Like openpi-client's ``BasePolicy``: local policies, FullVLA policies, remote clients, the scripted
+expert and wrappers all implement it. ``obs`` is the observation dict of :mod:`glovla.constants`.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from glovla.constants import ACTION_DIM
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """Anything with ``infer`` and ``reset``."""
+
+    def infer(self, obs: dict) -> dict[str, Any]:
+        """Return ``{"actions": array (H, 7)}`` (plus optional extra keys, e.g. timing)."""
+
+    def reset(self) -> None:
+        """Forget per-episode state."""
+
+
+class BasePolicy(abc.ABC):
+    """Convenience base class; subclasses implement :meth:`infer` and, if stateful, :meth:`reset`."""
+
+    @abc.abstractmethod
+    def infer(self, obs: dict) -> dict[str, Any]: ...
+
+    def reset(self) -> None:  # noqa: B027 - stateless policies need no reset
+        pass
+
+
+def check_actions(actions, who: str = "policy") -> np.ndarray:
+    """Validate a chunk of actions: (H, 7) float, finite, H >= 1. Returns it as float64.
+
+    Raises ``ValueError`` naming ``who`` so that a bad remote reply is easy to trace.
+    """
+    a = np.asarray(actions, dtype=np.float64)
+    if a.ndim == 1 and a.shape[0] == ACTION_DIM:
+        a = a[None]
+    if a.ndim != 2 or a.shape[1] != ACTION_DIM or a.shape[0] < 1:
+        raise ValueError(f"{who} returned actions of shape {a.shape}; expected (H, {ACTION_DIM}) with H >= 1")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{who} returned non-finite actions")
+    return a

@@ -1,0 +1,201 @@
+"""Hybrid switching policy (Eqs. 10-11) with fake local policies and hand-made observations.
+
+Scene: object resting at (0, 0, 0.02), basket at (0.3, 0, 0.05). With the default offsets the
+controller targets are p^h_o = (0, 0, 0.12) and p^h_b = (0.3, 0, 0.20); epsilon = 0.02 m.
+"""
+
+import numpy as np
+import pytest
+
+from glovla.constants import BASKET_CENTER, EEF_POS, GRIPPER_QPOS, OBJECT_CENTER, PROMPT
+from glovla.control import HybridPolicy, Mode, TransportConfig
+
+TASK = "pick up the alphabet soup and place it in the basket"
+L_G, L_P = "pick up the alphabet soup", "place it in the basket"
+FAR = (0.0, 0.0, 0.5)
+AT_OBJECT = (0.0, 0.0, 0.13)  # 0.01 m from p^h_o
+AT_BASKET = (0.3, 0.0, 0.2)
+RESTING, LIFTED = 0.02, 0.08
+
+
+class FakePolicy:
+    """Chunks of H = 10: column 0 holds the marker, column 1 the row index / 10."""
+
+    def __init__(self, marker):
+        self.marker = marker
+        self.prompts = []
+        self.resets = 0
+
+    def infer(self, obs):
+        self.prompts.append(obs[PROMPT])
+        actions = np.zeros((10, 7))
+        actions[:, 0] = self.marker
+        actions[:, 1] = np.arange(10) / 10
+        return {"actions": actions}
+
+    def reset(self):
+        self.resets += 1
+
+
+def obs(eef=FAR, object_z=RESTING):
+    return {
+        EEF_POS: np.array(eef), OBJECT_CENTER: np.array([0.0, 0.0, object_z]),
+        BASKET_CENTER: np.array([0.3, 0.0, 0.05]), GRIPPER_QPOS: np.array([0.04, -0.04]), PROMPT: TASK,
+    }
+
+
+def make(**config):
+    grasp, place = FakePolicy(0.5), FakePolicy(-0.5)
+    policy = HybridPolicy(grasp, place, TransportConfig(**config), L_G, L_P)
+    policy.reset(obs())
+    return policy, grasp, place
+
+
+def step(policy, o, success=False):
+    policy.advance(o, success)
+    return policy.act(o)
+
+
+def test_modes_follow_app_grasp_trans_place_end():
+    policy, grasp, place = make()
+    a0 = step(policy, obs(FAR))  # t 0, app: error (0, 0, -0.38) m -> z clipped to -1, gripper open
+    np.testing.assert_allclose(a0, [0, 0, -1, 0, 0, 0, -1])
+    a1 = step(policy, obs(AT_OBJECT))  # t 1: p_ee in H_o -> grasp, queries pi_g
+    assert policy.mode == "grasp" and a1[0] == 0.5
+    step(policy, obs(AT_OBJECT))  # t 2: not lifted yet
+    a3 = step(policy, obs(AT_OBJECT, LIFTED))  # t 3: lift -> trans; error (0.3, 0, 0.07) -> (1, 0, 1)
+    np.testing.assert_allclose(a3, [1, 0, 1, 0, 0, 0, 1])
+    a4 = step(policy, obs(AT_BASKET, LIFTED))  # t 4: p_ee in H_b -> place, queries pi_p
+    assert policy.mode == "place" and a4[0] == -0.5
+    policy.advance(obs(AT_BASKET, LIFTED), success=True)  # t 5: success -> end
+    assert policy.done and policy.mode is Mode.END
+    assert policy.mode_timeline == [(0, "app"), (1, "grasp"), (3, "trans"), (4, "place"), (5, "end")]
+    assert policy.steps_per_mode == {"app": 1, "grasp": 2, "trans": 1, "place": 1}
+    assert policy.queries == 2 and len(grasp.prompts) == 1 and len(place.prompts) == 1
+    assert [h["mode"] for h in policy.handoffs] == ["app", "trans"]
+    h = policy.handoffs[0]
+    assert (h["t"], h["guard"], h["p_ee"]) == (1, "handoff", [0.0, 0.0, 0.13])
+    np.testing.assert_allclose(h["target"], [0.0, 0.0, 0.12])
+    assert h["error"] == pytest.approx(0.01)
+
+
+def test_spent_budgets_pass_control_on_without_ending_the_episode():
+    policy, _, _ = make(N_app=3, N_grasp=1, N_trans=1, N_place=2)
+    modes = []
+    for _ in range(7):  # the end effector never moves and nothing is lifted
+        modes.append(policy.advance(obs(FAR), success=False).value)
+        assert not policy.done
+        policy.act(obs(FAR))
+    assert modes == ["app"] * 3 + ["grasp", "trans", "place", "place"]
+    policy.advance(obs(FAR))
+    assert policy.done
+    assert policy.mode_timeline == [(0, "app"), (3, "grasp"), (4, "trans"), (5, "place"), (7, "end")]
+    guards = [(h["mode"], h["t"], h["guard"]) for h in policy.handoffs]
+    assert guards == [("app", 3, "budget"), ("trans", 5, "budget")]
+
+
+def test_a_handoff_guard_is_reported_over_a_spent_budget():
+    policy, _, _ = make(N_app=1)
+    step(policy, obs(FAR))
+    policy.advance(obs(AT_OBJECT))
+    assert policy.handoffs[0]["guard"] == "handoff"
+
+
+def test_learned_policy_is_requeried_on_mode_entry():
+    policy, grasp, place = make()
+    step(policy, obs(AT_OBJECT))  # t 0: enters grasp at once, queries pi_g (rows 0-7 queued)
+    step(policy, obs(AT_OBJECT))
+    step(policy, obs(AT_OBJECT))  # rows 0, 1, 2 executed; 5 left in the queue
+    step(policy, obs(AT_OBJECT, LIFTED))  # t 3: lift -> trans
+    assert policy.advance(obs(AT_BASKET, LIFTED)) == "place"  # t 4: H_b -> place
+    assert policy.needs_pixels()
+    a = policy.act(obs(AT_BASKET, LIFTED))
+    assert (a[0], a[1]) == (-0.5, 0.0)  # pi_p's first row, not pi_g's leftovers
+    assert policy.queries == 2
+
+
+def test_one_step_can_pass_several_guards():
+    policy, grasp, place = make()
+    step(policy, obs(AT_OBJECT))  # t 0: app -> grasp
+    a = step(policy, obs(AT_BASKET, LIFTED))  # t 1: lift -> trans, and already in H_b -> place
+    assert policy.mode == "place" and a[0] == -0.5
+    assert policy.mode_timeline == [(0, "app"), (0, "grasp"), (1, "trans"), (1, "place")]
+    assert policy.steps_per_mode == {"app": 0, "grasp": 1, "trans": 0, "place": 1}
+
+
+def test_twenty_grasp_steps_with_n_act_8_make_three_queries():
+    policy, grasp, _ = make(n_act=8)
+    rows = [step(policy, obs(AT_OBJECT))[1] for _ in range(20)]
+    assert policy.queries == 3 and len(grasp.prompts) == 3
+    np.testing.assert_allclose(rows, np.r_[np.arange(8), np.arange(8), np.arange(4)] / 10)
+    assert policy.steps_per_mode["grasp"] == 20
+
+
+def test_local_policies_get_the_phase_instruction_and_obs_is_not_modified():
+    policy, grasp, place = make()
+    o = obs(AT_OBJECT)
+    step(policy, o)
+    assert grasp.prompts == [L_G] and o[PROMPT] == TASK
+    step(policy, obs(AT_OBJECT, LIFTED))
+    step(policy, obs(AT_BASKET, LIFTED))
+    assert place.prompts == [L_P]
+
+
+def test_needs_pixels_only_before_a_query():
+    policy, _, _ = make()
+    policy.advance(obs(FAR))
+    assert not policy.needs_pixels()  # app: controller only
+    policy.act(obs(FAR))
+    assert not policy.needs_pixels()  # still app before the guards of t 1 are applied
+    policy.advance(obs(AT_OBJECT))
+    assert policy.needs_pixels()  # entered grasp with an empty queue
+    flags = []
+    for _ in range(9):
+        flags.append(policy.needs_pixels())
+        policy.act(obs(AT_OBJECT))
+        policy.advance(obs(AT_OBJECT))
+    assert flags == [True] + [False] * 7 + [True]
+
+
+def test_controller_uses_the_offsets_and_phase_gripper():
+    policy, _, _ = make(rho_o=(0.01, 0.0), rho_b=(0.0, -0.02), K_p=2.0)
+    # p^h_o = (0.01, 0, 0.12); error (0.01, 0, -0.38) m; * 2 / 0.05 -> (0.4, 0, -1)
+    np.testing.assert_allclose(step(policy, obs(FAR)), [0.4, 0, -1, 0, 0, 0, -1])
+    step(policy, obs((0.01, 0.0, 0.12)))  # enters grasp
+    # p^h_b = (0.3, -0.02, 0.2); from (0.29, 0, 0.2): error (0.01, -0.02, 0) -> (0.4, -0.8, 0), closed
+    np.testing.assert_allclose(step(policy, obs((0.29, 0.0, 0.2), LIFTED)), [0.4, -0.8, 0, 0, 0, 0, 1])
+
+
+def test_reset_starts_a_fresh_episode():
+    policy, grasp, place = make(N_app=1, N_grasp=1, N_trans=1, N_place=1)
+    for _ in range(4):
+        step(policy, obs(FAR))
+    policy.advance(obs(FAR))
+    assert policy.done
+    with pytest.raises(RuntimeError, match="ended"):
+        policy.act(obs(FAR))
+    policy.reset(obs(object_z=0.1))
+    assert (policy.mode, policy.t, policy.queries) == ("app", 0, 0)
+    assert policy.mode_timeline == [(0, "app")] and policy.handoffs == []
+    assert policy.rest_z == 0.1 and grasp.resets == 2 and place.resets == 2
+
+
+def test_act_before_reset_is_an_error():
+    policy = HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(), L_G, L_P)
+    with pytest.raises(RuntimeError, match="reset"):
+        policy.act(obs())
+
+
+def test_constructor_and_observation_errors_name_the_culprit():
+    with pytest.raises(TypeError, match="place_policy"):
+        HybridPolicy(FakePolicy(0.5), object(), TransportConfig(), L_G, L_P)
+    with pytest.raises(ValueError, match="grasp_instruction"):
+        HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(), "", L_P)
+    policy, _, _ = make()
+    step(policy, obs(AT_OBJECT))  # grasp
+    o = obs(AT_OBJECT, LIFTED)
+    del o[BASKET_CENTER]
+    with pytest.raises(KeyError, match="basket_center"):
+        policy.advance(o)  # lift -> trans, whose guard needs the basket center
+    with pytest.raises(ValueError, match="eef_pos"):
+        make()[0].advance({**obs(), EEF_POS: np.array([0.0, np.nan, 0.0])})

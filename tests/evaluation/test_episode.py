@@ -1,0 +1,78 @@
+"""Episode runner: GloVLA and FullVLA through the same loop, with privileged stand-in policies."""
+
+import numpy as np
+import pytest
+
+from glovla.control.transport import TransportConfig, coverage_bound
+from glovla.evaluation.episode import EpisodeConfig, run_episode
+from glovla.expert import ScriptedExpert
+from glovla.policies.oracle import OracleLocalPolicy
+
+pytestmark = pytest.mark.sim
+
+
+def _oracles(sim):
+    return {"grasp": OracleLocalPolicy(sim, "grasp", seed=1), "place": OracleLocalPolicy(sim, "place", seed=1)}
+
+
+def test_glovla_with_oracle_local_policies_runs_all_four_modes(sim):
+    rec = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla"))
+    assert rec["error"] is None and rec["success"], rec
+    assert [m for _, m in rec["mode_timeline"]] == ["app", "grasp", "trans", "place"]
+    spm = rec["steps_per_mode"]
+    assert sum(spm.values()) == rec["steps"] and all(spm[m] > 0 for m in ("app", "grasp", "trans", "place"))
+    # the oracle returns H = 1 chunks: one query per learned step, two renders per query, none otherwise
+    assert rec["policy_queries"] == spm["grasp"] + spm["place"]
+    assert rec["renders"] == 2 * rec["policy_queries"]
+    cfg = TransportConfig()
+    for h in rec["handoffs"]:
+        if h["guard"] == "handoff":  # Eq. 12 with eta = 0 in simulation
+            delta = cfg.delta_o() if h["mode"] == "app" else cfg.delta_b()
+            assert h["error"] <= cfg.epsilon
+            assert h["center_distance"] <= coverage_bound(cfg.epsilon, 0.0, delta) + 1e-9
+
+
+def test_fullvla_runs_one_policy_with_the_original_instruction(sim):
+    seen = []
+
+    class Spy(ScriptedExpert):
+        def infer(self, obs):
+            seen.append(obs["prompt"])
+            return super().infer(obs)
+
+    rec = run_episode(sim, "milk", 1, {"full": Spy(sim, seed=3)}, EpisodeConfig(method="fullvla"))
+    assert rec["success"] and rec["error"] is None
+    assert rec["steps_per_mode"] == {"full": rec["steps"]}
+    assert rec["policy_queries"] == rec["steps"] and rec["renders"] == 2 * rec["steps"]
+    assert set(seen) == {"pick up the milk and place it in the basket"}
+
+
+def test_fullvla_chunks_execute_n_act_actions_per_query(sim):
+    class Still:
+        def infer(self, obs):
+            return {"actions": np.tile([0, 0, 0, 0, 0, 0, -1.0], (10, 1))}
+
+        def reset(self):
+            pass
+
+    rec = run_episode(sim, "butter", 0, {"full": Still()}, EpisodeConfig(method="fullvla", max_steps=40))
+    assert not rec["success"] and rec["steps"] == 40
+    assert rec["policy_queries"] == 5  # 40 steps / n_act = 8
+
+
+def test_a_policy_returning_nan_is_recorded_as_an_error(sim):
+    class Broken:
+        def infer(self, obs):
+            return {"actions": np.full((4, 7), np.nan)}
+
+        def reset(self):
+            pass
+
+    rec = run_episode(sim, "ketchup", 0, {"grasp": Broken(), "place": Broken()}, EpisodeConfig(method="glovla"))
+    assert rec["success"] is False
+    assert "non-finite" in rec["error"] and rec["steps_per_mode"]["app"] > 0
+
+
+def test_missing_policy_is_a_clear_error(sim):
+    rec = run_episode(sim, "ketchup", 0, {"full": object()}, EpisodeConfig(method="glovla"))
+    assert "missing ['grasp', 'place']" in rec["error"]

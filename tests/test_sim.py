@@ -1,0 +1,81 @@
+"""Simulator tests: reset determinism, observations, pixels on demand, bad inputs."""
+
+import numpy as np
+import pytest
+
+from glovla import constants as K
+from glovla.sim import InvalidActionError
+
+pytestmark = pytest.mark.sim
+
+
+def _rollout(sim, init_index, n=25):
+    sim.reset("alphabet_soup", init_index)
+    rng = np.random.default_rng(7)
+    for _ in range(n):
+        sim.step(np.r_[rng.uniform(-1, 1, 6), rng.choice([-1.0, 1.0])])
+    return sim.get_state()
+
+
+def test_reset_to_the_same_init_state_is_deterministic(sim):
+    a = _rollout(sim, 3)
+    _rollout(sim, 4)  # something else in between
+    b = _rollout(sim, 3)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_reset_loads_the_official_init_state(sim):
+    sim.reset("alphabet_soup", 2, warmup=False)
+    official = sim.init_states("alphabet_soup")[2]
+    np.testing.assert_allclose(sim.get_state()[1:], official[1:], atol=1e-9)
+    obs = sim.reset("alphabet_soup", 2)  # with warm-up the objects settle, the arm stays put
+    assert sim.t == 0
+    assert np.linalg.norm(obs[K.EEF_POS] - sim.observe()[K.EEF_POS]) == 0.0
+
+
+def test_observation_keys_shapes_and_ranges(sim):
+    obs = sim.reset("cream_cheese", 0)
+    assert K.IMAGE not in obs and K.WRIST_IMAGE not in obs
+    assert obs[K.STATE].shape == (8,)
+    np.testing.assert_array_equal(obs[K.STATE][:3], obs[K.EEF_POS])
+    np.testing.assert_array_equal(obs[K.STATE][6:], obs[K.GRIPPER_QPOS])
+    assert obs[K.PROMPT] == "pick up the cream cheese and place it in the basket"
+    # The gripper starts open (each finger ~4 cm) above the floor, objects rest on the floor.
+    assert np.all(np.abs(obs[K.GRIPPER_QPOS]) > 0.03)
+    assert 0.15 < obs[K.EEF_POS][2] < 0.35
+    lo, hi = sim.object_bounds()
+    assert np.all(lo <= obs[K.OBJECT_CENTER]) and np.all(obs[K.OBJECT_CENTER] <= hi)
+    assert abs(lo[2]) < 0.01  # resting on the floor (z = 0)
+    blo, bhi = sim.basket_bounds()
+    assert 0.1 < bhi[2] - blo[2] < 0.2 and obs[K.BASKET_CENTER][1] > 0.1
+
+
+def test_pixels_are_rendered_only_when_asked(sim):
+    sim.reset("alphabet_soup", 0)
+    before = sim.renders
+    for _ in range(5):
+        sim.step([0, 0, 0, 0, 0, 0, -1])
+        sim.observe()
+    assert sim.renders == before
+    obs = sim.observe(pixels=True)
+    assert sim.renders == before + 2
+    for key in K.PIXEL_KEYS:
+        img = obs[key]
+        assert img.shape == (64, 64, 3) and img.dtype == np.uint8
+        assert 20 < img.mean() < 235 and img.std() > 5  # a real scene, not a blank frame
+
+
+def test_bad_inputs_are_clear_errors_and_never_reach_mujoco(sim):
+    with pytest.raises(KeyError, match="valid tasks"):
+        sim.reset("mustard", 0)
+    with pytest.raises(IndexError, match=r"\[0, 49\]"):
+        sim.reset("alphabet_soup", 50)
+    with pytest.raises(IndexError):
+        sim.reset("alphabet_soup", -1)
+    sim.reset("alphabet_soup", 0)
+    state = sim.get_state()
+    for bad in ([np.nan] * 7, [0.0] * 6, [2.0] + [0.0] * 6):
+        with pytest.raises(InvalidActionError):
+            sim.step(bad)
+    np.testing.assert_array_equal(sim.get_state(), state)
+    assert sim.t == 0
