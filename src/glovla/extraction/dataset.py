@@ -66,7 +66,7 @@ def _finite(path, demo, key, arr):
 
 def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
     """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
-    finger_qpos (T,2), object_center (T,3), basket_center (T,3).
+    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3).
 
     Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
     """
@@ -114,8 +114,11 @@ def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str,
         bas = rec["basket_center"] if bas is None else bas
     if fingers.ndim != 2 or fingers.shape[1] != 2:
         raise DemoFileError(f"{path}: {name}/obs/gripper_states: shape {fingers.shape}, expected (T, 2)")
+    # c_o is the object's resting center, taken at the demo's first step: with the per-step center
+    # the end effector, holding the object, would never leave R_o and Eq. 5's exit would never come.
+    # The basket does not move, so its per-step center is kept.
     return {"eef_pos": eef, "gripper_action": actions[:, 6], "finger_qpos": fingers,
-            "object_center": obj, "basket_center": bas}
+            "object_center": obj[0], "basket_center": bas}
 
 
 def _copy_slice(src: h5py.Group, dst: h5py.Group, sl: slice) -> int:
