@@ -13,7 +13,7 @@ export PYOPENGL_PLATFORM ?= egl
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q -e '.[dev,torch]'
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -8,6 +8,7 @@ Examples::
     glovla demos generate --task alphabet_soup --num 50 --out data/demos --workers 2
     glovla demos info data/demos/alphabet_soup_demo.hdf5
     glovla demos replay data/demos/alphabet_soup_demo.hdf5
+    glovla train --data data/clips/grasp_clips.hdf5 --out ckpt/grasp --steps 3000
     glovla extract --demos data/demos/*_demo.hdf5 --out data/clips --r-o 0.2 --r-b 0.2
 """
 
@@ -161,6 +162,71 @@ def cmd_extract(args) -> int:
     return 0
 
 
+def cmd_train(args) -> int:
+    from glovla.policies.vla.train import TrainConfig, train
+
+    cfg = TrainConfig(steps=args.steps, seed=args.seed, batch_size=args.batch_size, lr=args.lr,
+                      ckpt_every=args.ckpt_every, threads=args.threads)
+    summary = train(args.data, args.out, cfg, progress=not args.json)
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"trained {summary['params'] / 1e6:.2f} M params on {summary['samples']} samples "
+              f"({len(summary['instructions'])} instructions) for {summary['steps']} steps "
+              f"(resumed from {summary['resumed_from']}): {summary['s_per_step']:.3f} s/step, "
+              f"final loss {summary['final_loss']:.4f}")
+        print(f"checkpoint -> {summary['out']}   loss curve -> {summary['loss_png']}")
+    return 0
+
+
+def _image_size_for(method: str, spec: str, given: int | None) -> int:
+    """--image-size, or the image size our small-VLA checkpoints were trained at, or 128."""
+    if given:
+        return given
+    from glovla.policies.factory import parse_spec
+
+    for s in parse_spec(method, spec).values():
+        if s.startswith("vla:"):
+            from glovla.policies.vla.checkpoint import read_config
+
+            return int(read_config(s[4:])["model"]["image_size"])
+    return 128
+
+
+def cmd_eval(args) -> int:
+    from glovla.evaluation.protocol import evaluate, plan, summarize
+    from glovla.policies.factory import parse_spec
+
+    if args.suite != "libero_object":
+        raise ValueError(f"--suite {args.suite!r} is not available yet; valid: ['libero_object']")
+    parse_spec(args.method, args.policy)  # fail fast on a bad spec
+    tasks = _tasks_arg(args.tasks)
+    size = _image_size_for(args.method, args.policy, args.image_size)
+    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size)
+    records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json)
+    summary = summarize(records)
+    from glovla.io import write_json_atomic
+
+    write_json_atomic(Path(args.out) / "summary.json", summary)
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{'method':<8} {'task':<18} {'success (mean±std over runs)':>30} {'episodes':>9} {'errors':>7} "
+          f"{'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
+    for r in summary["rows"]:
+        sd = f" ± {r['success_std']:.1f}" if r["success_std"] is not None else ""
+        ms = f"{r['success_mean']:.1f}{sd}" if r["success_mean"] is not None else "-"
+        q = f"{r['queries_per_episode']:.1f}" if r["queries_per_episode"] is not None else "-"
+        pt = f"{r['policy_time_s']:.2f}" if r["policy_time_s"] is not None else "-"
+        w = f"{r['wall_s']:.1f}" if r["wall_s"] is not None else "-"
+        print(f"{r['method']:<8} {r['task']:<18} {ms:>30} {r['episodes']:>9} {r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
+    errs = [r for r in records if r.get("error")]
+    if errs:
+        print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); first: {errs[0]['error']}")
+    print(f"records -> {Path(args.out) / 'records.jsonl'}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """Main job on embedded defaults: a few expert demos of one task, replayed, summarized."""
     from pathlib import Path
@@ -238,6 +304,32 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--r-b", type=float, default=0.20, help="place-region radius r_b, m")
     x.add_argument("--json", action="store_true")
     x.set_defaults(fn=cmd_extract)
+
+    ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
+    ev.add_argument("--suite", default="libero_object")
+    ev.add_argument("--method", choices=["glovla", "fullvla"], required=True)
+    ev.add_argument("--policy", required=True, help="vla:PATH | grasp=vla:P,place=vla:Q | oracle | expert")
+    ev.add_argument("--tasks", nargs="*")
+    ev.add_argument("--episodes", type=int, default=10, help="episodes per run")
+    ev.add_argument("--runs", type=int, default=5)
+    ev.add_argument("--workers", type=int, default=1)
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
+    ev.add_argument("--out", required=True)
+    ev.add_argument("--json", action="store_true")
+    ev.set_defaults(fn=cmd_eval)
+
+    tr = sub.add_parser("train", help="train our small VLA on full demos (FullVLA) or on clips (local policies)")
+    tr.add_argument("--data", nargs="+", required=True, help="HDF5 demo or clip files")
+    tr.add_argument("--out", required=True, help="checkpoint directory (resumed if it holds a run)")
+    tr.add_argument("--steps", type=int, default=3000)
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--batch-size", type=int, default=64)
+    tr.add_argument("--lr", type=float, default=3e-4)
+    tr.add_argument("--ckpt-every", type=int, default=500)
+    tr.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
+    tr.add_argument("--json", action="store_true")
+    tr.set_defaults(fn=cmd_train)
     return p
 
 
@@ -248,7 +340,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("glovla: interrupted", file=sys.stderr)
         return 130
-    except (KeyError, IndexError, ValueError, FileNotFoundError, PermissionError, RuntimeError) as exc:
+    except (KeyError, IndexError, ValueError, FileNotFoundError, PermissionError, RuntimeError, ImportError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"glovla: error: {msg}", file=sys.stderr)
         return 2

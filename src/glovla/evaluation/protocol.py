@@ -1,0 +1,152 @@
+"""The paper's evaluation protocol (Sec. IV-A) and a resumable episode store.
+
+Per task, 50 episodes over the official init states, organized as 5 independent runs of 10
+(run r holds init states 10 r .. 10 r + 9), reported as mean +- sample standard deviation of the
+run-level success rates. Each episode's seed depends only on (seed, task, init state), so results do
+not depend on the number of workers or the order episodes finish in.
+
+Records go to ``DIR/records.jsonl``, one JSON line per episode, appended and fsync'ed; rerunning
+the same command skips episodes already recorded without error and retries those with one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from glovla.expert.rollout import episode_seed
+from glovla.parallel import run_jobs, worker_state
+from glovla.sim import get_task
+
+EPISODES_PER_RUN = 10
+
+
+def episode_key(r: dict) -> tuple:
+    return (r["suite"], r.get("scene"), r["task"], int(r["init_index"]), r["method"], r["policy_id"])
+
+
+class RecordStore:
+    """Append-only JSON-lines store; a torn last line (crash mid-write) is ignored on load."""
+
+    def __init__(self, out_dir):
+        self.dir = Path(out_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.dir / "records.jsonl"
+
+    def load(self) -> list[dict]:
+        if not self.path.is_file():
+            return []
+        rows = []
+        with open(self.path, encoding="utf-8") as fh:
+            for line in fh:
+                if line.endswith("\n"):
+                    try:
+                        rows.append(json.loads(line))
+                    except json.JSONDecodeError:
+                        pass
+        return rows
+
+    def latest(self) -> dict[tuple, dict]:
+        """The last record per episode key."""
+        out = {}
+        for r in self.load():
+            out[episode_key(r)] = r
+        return out
+
+    def append(self, record: dict) -> None:
+        line = json.dumps(record, sort_keys=True) + "\n"
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(line)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
+         scenes=(None,)) -> list[dict]:
+    """Episode jobs: per task and scene, ``runs`` x ``episodes`` init states (run r: 10 r + e)."""
+    jobs = []
+    for task in tasks:
+        task = get_task(task)
+        n_init = task.suite_spec.num_init_states
+        if runs * episodes > n_init:
+            raise ValueError(f"runs x episodes = {runs * episodes} exceeds the {n_init} official init states")
+        for scene in scenes:
+            for r in range(runs):
+                for e in range(episodes):
+                    init = r * episodes + e
+                    jobs.append({"task": task.short_name, "scene": scene, "init_index": init, "run": r,
+                                 "method": method, "policy": policy_spec, "policy_id": policy_spec,
+                                 "seed": episode_seed(seed, task.index, init), "image_size": image_size})
+    return jobs
+
+
+def eval_job(job: dict) -> dict:
+    """Worker entry point: one episode (the worker keeps its simulator and policies)."""
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.policies.factory import make_policies
+    from glovla.sim import LiberoSim, SimConfig
+
+    st = worker_state()
+    if st.get("eval_sim") is None or st["eval_sim"].config.image_size != job["image_size"]:
+        st["eval_sim"] = LiberoSim(SimConfig(image_size=job["image_size"]))
+    sim = st["eval_sim"]
+    try:
+        policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
+                                 cache=st.setdefault("eval_policies", {}))
+    except Exception as exc:  # a policy that cannot be built is an error record, not a crash
+        return {"suite": "libero_object", "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
+                "seed": job["seed"], "method": job["method"], "policy_id": job["policy_id"], "success": False,
+                "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
+    rec = run_episode(sim, job["task"], job["init_index"], policies, EpisodeConfig(method=job["method"]),
+                      seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
+    rec["run"] = job["run"]
+    return rec
+
+
+def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True) -> list[dict]:
+    """Run the jobs not yet recorded without error; returns all latest records for ``jobs``."""
+    from tqdm import tqdm
+
+    store = RecordStore(out_dir)
+    done = store.latest()
+
+    def key(j):
+        return ("libero_object", j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
+
+    todo = [j for j in jobs if key(j) not in done or done[key(j)].get("error")]
+    t0 = time.perf_counter()
+    for rec in tqdm(run_jobs(eval_job, todo, workers=workers), total=len(todo), desc="eval", unit="ep",
+                    disable=not progress):
+        store.append(rec)
+    latest = store.latest()
+    return [latest[key(j)] for j in jobs if key(j) in latest]
+
+
+def summarize(records: list[dict]) -> dict:
+    """Per (method, task): success mean +- sample std over runs, aggregate success, cost per episode."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in records:
+        groups.setdefault((r["method"], r["policy_id"], r["task"], r.get("scene")), []).append(r)
+    out = []
+    for (method, pid, task, scene), rs in groups.items():
+        ok = [r for r in rs if not r.get("error")]
+        by_run: dict[int, list[bool]] = {}
+        for r in ok:
+            by_run.setdefault(int(r.get("run", 0)), []).append(bool(r["success"]))
+        rates = [100.0 * float(np.mean(v)) for _, v in sorted(by_run.items())]
+        out.append({
+            "method": method, "policy_id": pid, "task": task, "scene": scene, "episodes": len(ok),
+            "errors": len(rs) - len(ok), "runs": len(rates),
+            "success": 100.0 * float(np.mean([r["success"] for r in ok])) if ok else None,
+            "success_mean": float(np.mean(rates)) if rates else None,
+            "success_std": float(np.std(rates, ddof=1)) if len(rates) > 1 else None,
+            "queries_per_episode": float(np.mean([r["policy_queries"] for r in ok])) if ok else None,
+            "policy_time_s": float(np.mean([r["policy_time_s"] for r in ok])) if ok else None,
+            "wall_s": float(np.mean([r["wall_s"] for r in ok])) if ok else None,
+            "steps": float(np.mean([r["steps"] for r in ok])) if ok else None,
+        })
+    return {"rows": out}

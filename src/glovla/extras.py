@@ -1,0 +1,17 @@
+"""Optional heavy dependencies, imported lazily with an error that names the extra to install."""
+
+from __future__ import annotations
+
+import importlib
+
+_EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
+           "lerobot": "lerobot"}
+
+
+def require(module: str):
+    """Import ``module`` or raise ImportError saying ``pip install 'glovla[<extra>]'``."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        extra = _EXTRAS.get(module.split(".")[0], module)
+        raise ImportError(f"{module} is needed here: pip install 'glovla[{extra}]'") from exc

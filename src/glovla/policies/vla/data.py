@@ -1,0 +1,109 @@
+"""Training data for the small VLA: windows of (observation, next H actions) from HDF5 datasets.
+
+Reads full demo files (``glovla demos generate``) and clip files (``glovla extract``) alike. Each
+sample at step t of a demo (or clip) holds both images, the 8D state
+(``ee_pos``, ``ee_ori``, ``gripper_states``), the instruction (the clip's phase instruction, or the
+file's task instruction) and the actions ``a_t .. a_{t+H-1}``, padded past the end with the last
+action.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from glovla.expert.recording import DemoFileError, demo_names, open_demos
+
+OBS_KEYS = ("agentview_rgb", "eye_in_hand_rgb", "ee_pos", "ee_ori", "gripper_states")
+
+
+@dataclass
+class Episodes:
+    """All steps of all demos, concatenated. N = total steps.
+
+    Attributes:
+        image, wrist: (N, S, S, 3) uint8.
+        state: (N, 8) float32.
+        actions: (N, 7) float32.
+        episode_end: (N,) int64, the index one past the last step of each step's demo.
+        instruction_id: (N,) int64 into ``instructions``.
+        instructions: list of distinct instruction strings.
+    """
+
+    image: np.ndarray
+    wrist: np.ndarray
+    state: np.ndarray
+    actions: np.ndarray
+    episode_end: np.ndarray
+    instruction_id: np.ndarray
+    instructions: list[str]
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def windows(self, idx: np.ndarray, horizon: int) -> np.ndarray:
+        """Action chunks (len(idx), H, 7): a_t .. a_{t+H-1}, clamped to the demo's last step."""
+        steps = idx[:, None] + np.arange(horizon)[None, :]
+        steps = np.minimum(steps, self.episode_end[idx][:, None] - 1)
+        return self.actions[steps]
+
+
+def load_episodes(paths) -> Episodes:
+    """Read every demo of every file in ``paths`` into memory (validated)."""
+    parts = {k: [] for k in ("image", "wrist", "state", "actions", "end", "instr")}
+    instructions: list[str] = []
+    n = 0
+    size = None
+    for path in paths:
+        with open_demos(path) as f:
+            file_instr = str(f["data"].attrs.get("instruction", ""))
+            for name in demo_names(f):
+                g = f["data"][name]
+                for k in ("actions",) + tuple(f"obs/{k}" for k in OBS_KEYS):
+                    if k not in g:
+                        raise DemoFileError(f"{path}: {name}/{k}: missing key (the small VLA trains on images, "
+                                            f"ee_pos, ee_ori and gripper_states)")
+                T = int(g["actions"].shape[0])
+                if T == 0:
+                    continue
+                img = g["obs/agentview_rgb"][()]
+                if size is None:
+                    size = img.shape[1:3]
+                elif img.shape[1:3] != size:
+                    raise DemoFileError(f"{path}: {name}/obs/agentview_rgb: image size {img.shape[1:3]} differs "
+                                        f"from the first file's {size}")
+                instr = str(g.attrs.get("instruction", file_instr))
+                if not instr:
+                    raise DemoFileError(f"{path}: {name}: no instruction (attribute 'instruction' on the demo or data)")
+                if instr not in instructions:
+                    instructions.append(instr)
+                state = np.concatenate([g["obs/ee_pos"][()], g["obs/ee_ori"][()], g["obs/gripper_states"][()]], 1)
+                arrays = {"image": img, "wrist": g["obs/eye_in_hand_rgb"][()], "state": state, "actions": g["actions"][()]}
+                for k, v in arrays.items():
+                    if len(v) != T:
+                        raise DemoFileError(f"{path}: {name}/{k}: length {len(v)} differs from actions ({T})")
+                    if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
+                        raise DemoFileError(f"{path}: {name}/{k}: non-finite values")
+                    parts[k].append(v)
+                n += T
+                parts["end"].append(np.full(T, n, dtype=np.int64))
+                parts["instr"].append(np.full(T, instructions.index(instr), dtype=np.int64))
+    if n == 0:
+        raise DemoFileError(f"no training steps in {list(map(str, paths))}")
+    return Episodes(
+        image=np.concatenate(parts["image"]), wrist=np.concatenate(parts["wrist"]),
+        state=np.concatenate(parts["state"]).astype(np.float32),
+        actions=np.concatenate(parts["actions"]).astype(np.float32),
+        episode_end=np.concatenate(parts["end"]), instruction_id=np.concatenate(parts["instr"]),
+        instructions=instructions,
+    )
+
+
+def normalization(ep: Episodes, min_std: float = 0.05) -> dict:
+    """Mean / std of states and actions (std floored at ``min_std``), JSON-ready lists."""
+    return {
+        "state_mean": ep.state.mean(0).tolist(), "state_std": np.maximum(ep.state.std(0), min_std).tolist(),
+        "action_mean": ep.actions.mean(0).tolist(), "action_std": np.maximum(ep.actions.std(0), min_std).tolist(),
+    }

@@ -1,0 +1,123 @@
+"""The small VLA network.
+
+Inputs (batch B): agentview and wrist images (B, 3, S, S) float in [0, 1], the normalized 8D state
+(B, 8) and the instruction as hashed word ids (B, L) int64 (0 = padding). Output: a normalized
+action chunk (B, H, 7).
+
+Architecture (about 1.4 M parameters at S = 64):
+- per camera, a 4-layer strided CNN (S -> S/16) whose third block is FiLM-modulated by the
+  instruction embedding (language tells the network which object matters), flattened and projected;
+- the instruction: a learned embedding of hashed word tokens, mean-pooled (no vocabulary file: the
+  hash is stable across processes, see :func:`tokenize`);
+- an MLP over [agentview, wrist, state, language] features predicting H x 7 actions.
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from dataclasses import asdict, dataclass
+
+from glovla.extras import require
+
+torch = require("torch")
+nn = torch.nn
+F = torch.nn.functional
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Hyper-parameters of :class:`SmallVLA` (they travel with the checkpoint)."""
+
+    image_size: int = 64  #: side of the square input images, pixels
+    horizon: int = 10  #: H, actions per chunk
+    state_dim: int = 8
+    action_dim: int = 7
+    channels: tuple[int, ...] = (32, 64, 64, 64)
+    feat_dim: int = 256  #: per-camera feature size
+    lang_buckets: int = 1024  #: hashed vocabulary size
+    lang_dim: int = 64
+    max_tokens: int = 16
+    hidden: int = 512
+
+    def __post_init__(self):
+        if self.image_size % 16 != 0 or self.image_size < 32:
+            raise ValueError(f"image_size must be a multiple of 16 and >= 32, got {self.image_size}")
+        if self.horizon < 1:
+            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
+        if len(self.channels) != 4:
+            raise ValueError(f"channels must list 4 conv widths, got {self.channels}")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["channels"] = list(self.channels)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ModelConfig":
+        d = dict(d)
+        d["channels"] = tuple(d["channels"])
+        return cls(**d)
+
+
+_WORD = re.compile(r"[a-z0-9]+")
+
+
+def tokenize(text: str, buckets: int, max_tokens: int) -> list[int]:
+    """Lower-cased words -> stable hashed ids in [1, buckets); padded with 0 to ``max_tokens``."""
+    ids = [1 + zlib.crc32(w.encode()) % (buckets - 1) for w in _WORD.findall(text.lower())][:max_tokens]
+    return ids + [0] * (max_tokens - len(ids))
+
+
+class _Camera(nn.Module):
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        c = cfg.channels
+        self.convs = nn.ModuleList([
+            nn.Conv2d(3, c[0], 5, stride=2, padding=2),
+            nn.Conv2d(c[0], c[1], 3, stride=2, padding=1),
+            nn.Conv2d(c[1], c[2], 3, stride=2, padding=1),
+            nn.Conv2d(c[2], c[3], 3, stride=2, padding=1),
+        ])
+        self.norms = nn.ModuleList([nn.GroupNorm(8, w) for w in c])
+        self.film = nn.Linear(cfg.lang_dim, 2 * c[2])
+        side = cfg.image_size // 16
+        self.proj = nn.Linear(c[3] * side * side, cfg.feat_dim)
+
+    def forward(self, img, lang):
+        x = img * 2.0 - 1.0
+        for i, (conv, norm) in enumerate(zip(self.convs, self.norms)):
+            x = norm(conv(x))
+            if i == 2:  # FiLM: x * (1 + gamma) + beta, from the instruction
+                gamma, beta = self.film(lang).chunk(2, dim=-1)
+                x = x * (1.0 + gamma[:, :, None, None]) + beta[:, :, None, None]
+            x = F.relu(x)
+        return F.relu(self.proj(x.flatten(1)))
+
+
+class SmallVLA(nn.Module):
+    """Two-camera, language-conditioned action-chunk predictor (see the module docstring)."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.embed = nn.Embedding(cfg.lang_buckets, cfg.lang_dim, padding_idx=0)
+        self.agent = _Camera(cfg)
+        self.wrist = _Camera(cfg)
+        self.state = nn.Sequential(nn.Linear(cfg.state_dim, 64), nn.ReLU())
+        self.head = nn.Sequential(
+            nn.Linear(2 * cfg.feat_dim + 64 + cfg.lang_dim, cfg.hidden), nn.ReLU(),
+            nn.Linear(cfg.hidden, cfg.hidden), nn.ReLU(),
+            nn.Linear(cfg.hidden, cfg.horizon * cfg.action_dim),
+        )
+
+    def language(self, tokens):
+        mask = (tokens > 0).float()
+        emb = self.embed(tokens) * mask[..., None]
+        return emb.sum(1) / mask.sum(1, keepdim=True).clamp(min=1.0)
+
+    def forward(self, image, wrist, state, tokens):
+        """image, wrist (B, 3, S, S) in [0, 1]; state (B, 8) normalized; tokens (B, L) -> (B, H, 7)."""
+        lang = self.language(tokens)
+        z = torch.cat([self.agent(image, lang), self.wrist(wrist, lang), self.state(state), lang], dim=-1)
+        return self.head(z).view(-1, self.cfg.horizon, self.cfg.action_dim)

@@ -1,0 +1,226 @@
+"""One training recipe for the FullVLA policy and both local policies (so the comparison is fair).
+
+    glovla train --data FILE... --out CKPT [--steps N] [--seed K] [--json]
+
+- L1 loss on normalized action chunks (H = 10), Adam, linear warm-up then cosine decay;
+- random-shift augmentation of both images (+-4 px, DrQ-style), the only regularizer;
+- a checkpoint (weights, optimizer, step, loss history) every ``ckpt_every`` steps and at the end,
+  written atomically; rerunning the same command resumes from the last checkpoint;
+- the loss curve saved as ``loss.png`` beside the checkpoint.
+Batches are drawn from a generator seeded by (seed, step), so a resumed run sees the same batches
+as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from glovla.extras import require
+from glovla.io import atomic_path, write_json_atomic
+from glovla.policies.vla.checkpoint import save_checkpoint
+from glovla.policies.vla.data import Episodes, load_episodes, normalization
+from glovla.policies.vla.model import ModelConfig, SmallVLA, tokenize
+
+torch = require("torch")
+
+TRAIN_STATE = "train_state.json"
+OPTIMIZER = "optimizer.safetensors"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The recipe. Units: steps are optimizer steps; lr per step."""
+
+    steps: int = 3000
+    batch_size: int = 64
+    lr: float = 3e-4
+    warmup: int = 100
+    weight_decay: float = 0.0
+    shift_px: int = 4
+    horizon: int = 10
+    ckpt_every: int = 500
+    seed: int = 0
+    threads: int = 0  #: torch threads (0 = leave torch's default)
+
+    def __post_init__(self):
+        for name in ("steps", "batch_size", "horizon", "ckpt_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+
+
+def _lr(cfg: TrainConfig, step: int) -> float:
+    if step < cfg.warmup:
+        return cfg.lr * (step + 1) / cfg.warmup
+    p = (step - cfg.warmup) / max(1, cfg.steps - cfg.warmup)
+    return cfg.lr * 0.5 * (1.0 + math.cos(math.pi * min(p, 1.0)))
+
+
+def _fingerprint(paths, ep: Episodes) -> str:
+    h = hashlib.sha256()
+    for p in paths:
+        h.update(str(Path(p).resolve()).encode())
+    h.update(str(len(ep)).encode())
+    h.update(ep.actions[:: max(1, len(ep) // 97)].tobytes())
+    return h.hexdigest()[:16]
+
+
+def _shift(imgs: np.ndarray, rng: np.random.Generator, pad: int) -> np.ndarray:
+    """Random-shift augmentation: edge-pad by ``pad`` and crop back, per image. (B, S, S, 3) uint8."""
+    if pad <= 0:
+        return imgs
+    b, s = imgs.shape[0], imgs.shape[1]
+    padded = np.pad(imgs, ((0, 0), (pad, pad), (pad, pad), (0, 0)), mode="edge")
+    ox, oy = rng.integers(0, 2 * pad + 1, size=(2, b))
+    return np.stack([padded[i, oy[i]:oy[i] + s, ox[i]:ox[i] + s] for i in range(b)])
+
+
+def to_tensor_images(imgs: np.ndarray):
+    """(B, S, S, 3) uint8 -> (B, 3, S, S) float32 in [0, 1]."""
+    return torch.from_numpy(np.ascontiguousarray(imgs)).permute(0, 3, 1, 2).float().div_(255.0)
+
+
+def _save_optimizer(path: Path, opt) -> dict:
+    st = require("safetensors.torch")
+    sd = opt.state_dict()
+    tensors = {}
+    for idx, state in sd["state"].items():
+        for k, v in state.items():
+            tensors[f"{idx}.{k}"] = v.detach().clone().contiguous() if torch.is_tensor(v) else torch.tensor(v)
+    with atomic_path(path, suffix=".safetensors.tmp") as tmp:
+        st.save_file(tensors, str(tmp))
+    return {"param_groups": sd["param_groups"]}
+
+
+def _load_optimizer(path: Path, opt, groups: dict) -> None:
+    st = require("safetensors.torch")
+    tensors = st.load_file(str(path))
+    state: dict = {}
+    for key, v in tensors.items():
+        idx, k = key.split(".", 1)
+        state.setdefault(int(idx), {})[k] = v
+    opt.load_state_dict({"state": state, "param_groups": groups["param_groups"]})
+
+
+def _plot_loss(path: Path, losses: list[list[float]]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not losses:
+        return
+    s, v = np.array(losses).T
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(s, v, lw=0.8, alpha=0.5, label="batch loss")
+    if len(v) >= 20:
+        k = max(5, len(v) // 30)
+        ax.plot(s[k - 1:], np.convolve(v, np.ones(k) / k, mode="valid"), lw=2, label=f"mean of {k}")
+    ax.set_yscale("log")
+    ax.set_xlabel("step")
+    ax.set_ylabel("L1 loss (normalized actions)")
+    ax.set_title(path.parent.name)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+
+
+def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = True,
+          stop_at: int | None = None) -> dict:
+    """Train (or resume) a small VLA on ``data_paths``; returns the training summary.
+
+    ``stop_at`` ends this call after that many total steps (with a checkpoint), as an interruption
+    would; calling again resumes.
+    """
+    from tqdm import tqdm
+
+    cfg = cfg or TrainConfig()
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_load = time.perf_counter()
+    ep = load_episodes(data_paths)
+    load_s = time.perf_counter() - t_load
+    mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon)
+    norm = normalization(ep)
+    fp = _fingerprint(data_paths, ep)
+    torch.manual_seed(cfg.seed)
+    model = SmallVLA(mcfg)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    start, losses, elapsed = 0, [], 0.0
+    state_path = out / TRAIN_STATE
+    if state_path.is_file():  # resume
+        st = json.loads(state_path.read_text())
+        if st["fingerprint"] != fp or st["train_config"] != asdict(cfg):
+            raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
+                             f"use a new --out or delete it")
+        from glovla.policies.vla.checkpoint import load_checkpoint
+
+        loaded, _ = load_checkpoint(out)
+        model.load_state_dict(loaded.state_dict())
+        _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
+        start, losses, elapsed = int(st["step"]), st["losses"], float(st["elapsed_s"])
+    tokens = torch.tensor([tokenize(s, mcfg.lang_buckets, mcfg.max_tokens) for s in ep.instructions])
+    s_mean, s_std = (torch.tensor(norm[k]) for k in ("state_mean", "state_std"))
+    a_mean, a_std = (torch.tensor(norm[k]) for k in ("action_mean", "action_std"))
+    n_params = sum(p.numel() for p in model.parameters())
+
+    def checkpoint(step: int) -> None:
+        info = {"step": step, "steps": cfg.steps, "data": [str(p) for p in data_paths], "samples": len(ep),
+                "instructions": ep.instructions, "train_config": asdict(cfg), "params": n_params,
+                "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
+                "elapsed_s": round(elapsed, 1)}
+        save_checkpoint(out, model, norm, info)
+        groups = _save_optimizer(out / OPTIMIZER, opt)
+        write_json_atomic(state_path, {"step": step, "fingerprint": fp, "train_config": asdict(cfg),
+                                       "optimizer": groups, "losses": losses, "elapsed_s": elapsed})
+        _plot_loss(out / "loss.png", losses)
+
+    model.train()
+    bar = tqdm(total=cfg.steps, initial=start, desc=f"train {out.name}", unit="step", disable=not progress)
+    t_last = time.perf_counter()
+    for step in range(start, cfg.steps):
+        rng = np.random.default_rng([cfg.seed, step])
+        idx = rng.integers(0, len(ep), size=cfg.batch_size)
+        img = to_tensor_images(_shift(ep.image[idx], rng, cfg.shift_px))
+        wri = to_tensor_images(_shift(ep.wrist[idx], rng, cfg.shift_px))
+        state = (torch.from_numpy(ep.state[idx]) - s_mean) / s_std
+        target = (torch.from_numpy(ep.windows(idx, cfg.horizon)) - a_mean) / a_std
+        for g in opt.param_groups:
+            g["lr"] = _lr(cfg, step)
+        pred = model(img, wri, state, tokens[torch.from_numpy(ep.instruction_id[idx])])
+        loss = (pred - target).abs().mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        now = time.perf_counter()
+        elapsed += now - t_last
+        t_last = now
+        if step % 10 == 0 or step == cfg.steps - 1:
+            losses.append([step, float(loss.detach())])
+            bar.set_postfix(loss=f"{losses[-1][1]:.4f}")
+        bar.update(1)
+        if (step + 1) % cfg.ckpt_every == 0 or step + 1 == cfg.steps or step + 1 == stop_at:
+            checkpoint(step + 1)
+            t_last = time.perf_counter()
+        if step + 1 == stop_at:
+            break
+    bar.close()
+    if start >= cfg.steps and not (out / "model.safetensors").is_file():
+        checkpoint(cfg.steps)
+    done = min(cfg.steps, stop_at or cfg.steps)
+    return {"out": str(out), "steps": done, "resumed_from": start, "samples": len(ep), "params": n_params,
+            "instructions": ep.instructions, "load_s": round(load_s, 1), "train_s": round(elapsed, 1),
+            "s_per_step": round(elapsed / max(1, done - start), 4),
+            "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
+            "loss_png": str(out / "loss.png")}

@@ -1,0 +1,72 @@
+"""Protocol: run/episode planning, seeds, the resumable JSONL store, run-level statistics."""
+
+import json
+
+import pytest
+
+from glovla.evaluation.protocol import RecordStore, evaluate, plan, summarize
+from glovla.policies.factory import parse_spec
+
+
+def test_plan_splits_the_50_init_states_into_5_runs_of_10():
+    jobs = plan(["alphabet_soup"], runs=5, episodes=10, method="glovla", policy_spec="oracle", seed=0, image_size=64)
+    assert len(jobs) == 50
+    assert [j["init_index"] for j in jobs] == list(range(50))
+    assert [j["run"] for j in jobs[:11]] == [0] * 10 + [1]
+    again = plan(["alphabet_soup"], 5, 10, "fullvla", "expert", 0, 64)
+    assert [j["seed"] for j in jobs] == [j["seed"] for j in again]  # seeds do not depend on the method
+    with pytest.raises(ValueError, match="exceeds the 50 official init states"):
+        plan(["milk"], 6, 10, "glovla", "oracle", 0, 64)
+
+
+def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):
+    s = RecordStore(tmp_path)
+    base = {"suite": "libero_object", "scene": None, "task": "milk", "method": "glovla", "policy_id": "p"}
+    s.append({**base, "init_index": 0, "success": False, "error": "boom"})
+    s.append({**base, "init_index": 0, "success": True, "error": None})
+    s.append({**base, "init_index": 1, "success": True, "error": None})
+    with open(s.path, "a") as fh:
+        fh.write('{"suite": "libero_object", "task": "mi')  # a crash mid-write
+    latest = s.latest()
+    assert len(latest) == 2
+    assert latest[("libero_object", None, "milk", 0, "glovla", "p")]["success"] is True
+
+
+def test_summary_is_mean_and_sample_std_over_runs_and_errors_are_apart():
+    recs = []
+    for run, succ in enumerate([[1] * 10, [1] * 5 + [0] * 5]):
+        for e, s in enumerate(succ):
+            recs.append({"method": "glovla", "policy_id": "p", "task": "milk", "scene": None, "run": run,
+                         "success": bool(s), "error": None, "policy_queries": 4, "policy_time_s": 0.1,
+                         "wall_s": 2.0, "steps": 100})
+    recs.append({**recs[0], "error": "server gone", "success": False})
+    (row,) = summarize(recs)["rows"]
+    assert row["success_mean"] == 75.0 and row["success_std"] == pytest.approx(35.355, abs=1e-3)
+    assert row["episodes"] == 20 and row["errors"] == 1 and row["success"] == 75.0
+
+
+def test_policy_specs():
+    assert parse_spec("glovla", "vla:ck") == {"grasp": "vla:ck/grasp", "place": "vla:ck/place"}
+    assert parse_spec("glovla", "grasp=vla:a,place=oracle") == {"grasp": "vla:a", "place": "oracle"}
+    assert parse_spec("fullvla", "expert") == {"full": "expert"}
+    with pytest.raises(ValueError, match="missing"):
+        parse_spec("glovla", "grasp=vla:a")
+    with pytest.raises(ValueError, match="roles for fullvla"):
+        parse_spec("fullvla", "grasp=vla:a")
+
+
+@pytest.mark.sim
+def test_rerunning_resumes_and_retries_only_errors(tmp_path):
+    jobs = plan(["tomato_sauce"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=64)
+    first = evaluate(jobs, tmp_path, progress=False)
+    assert [r["success"] for r in first] == [True, True]
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    # turn the second record into an error: the next run retries it and only it
+    bad = json.loads(lines[1])
+    bad["error"], bad["success"] = "RuntimeError: server gone", False
+    (tmp_path / "records.jsonl").write_text(lines[0] + "\n" + json.dumps(bad) + "\n")
+    second = evaluate(jobs, tmp_path, progress=False)
+    assert [r["success"] for r in second] == [True, True] and all(r["error"] is None for r in second)
+    assert len((tmp_path / "records.jsonl").read_text().splitlines()) == 3
+    assert {k: v for k, v in second[1].items() if k not in ("wall_s", "policy_time_s")} == \
+           {k: v for k, v in first[1].items() if k not in ("wall_s", "policy_time_s")}

@@ -1,0 +1,112 @@
+"""Small VLA: tokenizer, model shapes, checkpoints (safetensors + JSON), training and resume.
+
+Runs on a synthetic dataset written in our demo layout, so no simulator is needed.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from glovla import constants as K  # noqa: E402
+from glovla.expert.recording import write_demos  # noqa: E402
+from glovla.policies.vla.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
+from glovla.policies.vla.data import load_episodes  # noqa: E402
+from glovla.policies.vla.model import ModelConfig, SmallVLA, tokenize  # noqa: E402
+from glovla.policies.vla.policy import SmallVLAPolicy  # noqa: E402
+from glovla.policies.vla.train import TrainConfig, train  # noqa: E402
+
+
+def _demo(T, rng, gripper_flip):
+    acts = np.zeros((T, 7))
+    acts[:, 0] = np.linspace(-0.5, 0.5, T)
+    acts[:, 6] = np.where(np.arange(T) < gripper_flip, -1.0, 1.0)
+    quat = np.tile([1.0, 0, 0, 0], (T, 1))
+    return {"actions": acts, "states": rng.normal(size=(T, 10)), "eef_pos": rng.normal(size=(T, 3)),
+            "eef_quat": quat, "gripper_qpos": rng.uniform(0, 0.04, (T, 2)), "joint_pos": np.zeros((T, 7)),
+            "object_center": np.zeros((T, 3)), "basket_center": np.zeros((T, 3)),
+            # the images encode progress through the demo, so the actions are learnable from pixels
+            "image": np.broadcast_to(np.linspace(0, 255, T).astype(np.uint8)[:, None, None, None], (T, 32, 32, 3)).copy(),
+            "wrist_image": rng.integers(0, 255, (T, 32, 32, 3), dtype=np.uint8)}
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    rng = np.random.default_rng(0)
+    path = tmp_path_factory.mktemp("vla") / "toy.hdf5"
+    attrs = {"task": "alphabet_soup", "instruction": "pick up the alphabet soup and place it in the basket"}
+    demos = [({"init_index": i, "seed": i, "success": True}, _demo(12 + i, rng, 6)) for i in range(3)]
+    write_demos(path, attrs, demos)
+    return path
+
+
+def test_tokenizer_is_stable_lowercase_and_padded():
+    a = tokenize("Pick up the Ketchup!", 1024, 8)
+    assert a == tokenize("pick up the ketchup", 1024, 8)
+    assert len(a) == 8 and a[4:] == [0, 0, 0, 0] and all(0 < t < 1024 for t in a[:4])
+    assert tokenize("milk", 1024, 8) != tokenize("butter", 1024, 8)
+
+
+def test_model_maps_two_images_state_and_words_to_a_chunk():
+    m = SmallVLA(ModelConfig(image_size=32, horizon=5))
+    out = m(torch.rand(2, 3, 32, 32), torch.rand(2, 3, 32, 32), torch.zeros(2, 8), torch.ones(2, 16, dtype=torch.long))
+    assert out.shape == (2, 5, 7)
+    with pytest.raises(ValueError, match="multiple of 16"):
+        ModelConfig(image_size=40)
+
+
+def test_windows_pad_with_the_demo_last_action(dataset):
+    ep = load_episodes([dataset])
+    assert len(ep) == 12 + 13 + 14 and ep.instructions == ["pick up the alphabet soup and place it in the basket"]
+    w = ep.windows(np.array([10]), 4)  # demo 0 has 12 steps: a_10, a_11, a_11, a_11
+    np.testing.assert_array_equal(w[0, :, 0], ep.actions[[10, 11, 11, 11], 0])
+    assert ep.state.shape == (39, 8)
+
+
+def test_training_lowers_the_loss_and_the_checkpoint_round_trips(dataset, tmp_path):
+    cfg = TrainConfig(steps=60, batch_size=16, lr=1e-3, warmup=5, horizon=4, ckpt_every=30)
+    s = train([dataset], tmp_path / "ck", cfg, progress=False)
+    losses = json.loads((tmp_path / "ck" / "train_state.json").read_text())["losses"]
+    assert losses[-1][1] < 0.6 * losses[0][1]
+    assert (tmp_path / "ck" / "loss.png").stat().st_size > 1000 and s["steps"] == 60
+    pol = SmallVLAPolicy(tmp_path / "ck")
+    obs = {K.IMAGE: np.zeros((64, 64, 3), np.uint8), K.WRIST_IMAGE: np.zeros((64, 64, 3), np.uint8),  # resized
+           K.STATE: np.zeros(8), K.PROMPT: "pick up the alphabet soup and place it in the basket"}
+    a = pol.infer(obs)["actions"]
+    assert a.shape == (4, 7) and np.all(np.abs(a) <= 1.0)
+    model, _ = load_checkpoint(tmp_path / "ck")
+    for k, v in model.state_dict().items():
+        torch.testing.assert_close(v, pol.model.state_dict()[k])
+
+
+def test_resumed_training_equals_an_uninterrupted_run(dataset, tmp_path):
+    cfg = TrainConfig(steps=8, batch_size=8, horizon=4, ckpt_every=100)
+    train([dataset], tmp_path / "a", cfg, progress=False)
+    first = train([dataset], tmp_path / "b", cfg, progress=False, stop_at=3)
+    assert first["steps"] == 3
+    second = train([dataset], tmp_path / "b", cfg, progress=False)
+    assert second["resumed_from"] == 3
+    ma, _ = load_checkpoint(tmp_path / "a")
+    mb, _ = load_checkpoint(tmp_path / "b")
+    for k, v in ma.state_dict().items():
+        torch.testing.assert_close(v, mb.state_dict()[k], rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="other data or training settings"):
+        train([dataset], tmp_path / "b", TrainConfig(steps=9, batch_size=8, horizon=4), progress=False)
+
+
+def test_bad_checkpoints_fail_clearly(dataset, tmp_path):
+    train([dataset], tmp_path / "c", TrainConfig(steps=2, batch_size=4, horizon=4), progress=False)
+    cfg_path = tmp_path / "c" / "config.json"
+    cfg = json.loads(cfg_path.read_text())
+    cfg["model"]["horizon"] = 6
+    cfg_path.write_text(json.dumps(cfg))
+    with pytest.raises(CheckpointError, match=r"tensor 'head.4.weight' has shape"):
+        load_checkpoint(tmp_path / "c")
+    cfg["format_version"] = 99
+    cfg_path.write_text(json.dumps(cfg))
+    with pytest.raises(CheckpointError, match="format_version 99"):
+        load_checkpoint(tmp_path / "c")
+    with pytest.raises(CheckpointError, match="not a small-VLA checkpoint"):
+        load_checkpoint(tmp_path / "nothing")
