@@ -44,3 +44,12 @@ def test_missing_or_unwritable_directory_is_a_clear_error(tmp_path):
                 pass
     finally:
         os.chmod(ro, 0o700)
+
+
+def test_atomic_files_get_the_usual_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        write_json_atomic(tmp_path / "p.json", {})
+    finally:
+        os.umask(old)
+    assert (tmp_path / "p.json").stat().st_mode & 0o777 == 0o644

@@ -9,6 +9,7 @@ Examples::
     glovla demos info data/demos/alphabet_soup_demo.hdf5
     glovla demos replay data/demos/alphabet_soup_demo.hdf5
     glovla train --data data/clips/grasp_clips.hdf5 --out ckpt/grasp --steps 3000
+    glovla serve --policy vla:ckpt/full --port 8000
     glovla extract --demos data/demos/*_demo.hdf5 --out data/clips --r-o 0.2 --r-b 0.2
 """
 
@@ -193,6 +194,29 @@ def _image_size_for(method: str, spec: str, given: int | None) -> int:
     return 128
 
 
+def _transport_overrides(items) -> dict:
+    """``["z_p=0.2", "rho_o=0.01,0"]`` -> TransportConfig keyword overrides (validated)."""
+    import dataclasses
+
+    from glovla.control.transport import TransportConfig
+
+    fields = {f.name: f for f in dataclasses.fields(TransportConfig)}
+    out = {}
+    for item in items or []:
+        key, sep, val = item.partition("=")
+        if not sep or key not in fields:
+            raise ValueError(f"--transport {item!r}: expected NAME=VALUE with NAME one of {sorted(fields)}")
+        default = getattr(TransportConfig(), key)
+        if isinstance(default, tuple):
+            out[key] = tuple(float(v) for v in val.split(","))
+        elif isinstance(default, int):
+            out[key] = int(val)
+        else:
+            out[key] = float(val)
+    TransportConfig(**out)  # validate now, not in the workers
+    return out
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.policies.factory import parse_spec
@@ -202,7 +226,8 @@ def cmd_eval(args) -> int:
     parse_spec(args.method, args.policy)  # fail fast on a bad spec
     tasks = _tasks_arg(args.tasks)
     size = _image_size_for(args.method, args.policy, args.image_size)
-    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size)
+    transport = _transport_overrides(args.transport)
+    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size, transport=transport)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json)
     summary = summarize(records)
     from glovla.io import write_json_atomic
@@ -225,6 +250,25 @@ def cmd_eval(args) -> int:
         print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); first: {errs[0]['error']}")
     print(f"records -> {Path(args.out) / 'records.jsonl'}")
     return 0
+
+
+def cmd_report(args) -> int:
+    from glovla.evaluation.tables import to_markdown, write_report
+
+    tables = write_report(args.dirs, args.out)
+    if args.json:
+        _print_json(tables)
+    else:
+        for t in tables.values():
+            print(to_markdown(t))
+        print(f"tables (.md, .csv, .tex) -> {args.out}")
+    return 0
+
+
+def _cmd_serve(args) -> int:
+    from glovla.policies.server import run_from_args
+
+    return run_from_args(args)
 
 
 def cmd_demo(args) -> int:
@@ -315,9 +359,23 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=1)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
+    ev.add_argument("--transport", nargs="*", metavar="NAME=VALUE",
+                    help="transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150")
     ev.add_argument("--out", required=True)
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_eval)
+
+    rp = sub.add_parser("report", help="tables from episode records alone (Markdown, CSV, LaTeX)")
+    rp.add_argument("dirs", nargs="+", help="glovla eval output directories")
+    rp.add_argument("--out", required=True)
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(fn=cmd_report)
+
+    from glovla.policies.server import build_parser as _serve_parser
+
+    sv = sub.add_parser("serve", help="serve a policy over openpi's websocket protocol (127.0.0.1 by default)")
+    _serve_parser(sv)
+    sv.set_defaults(fn=_cmd_serve)
 
     tr = sub.add_parser("train", help="train our small VLA on full demos (FullVLA) or on clips (local policies)")
     tr.add_argument("--data", nargs="+", required=True, help="HDF5 demo or clip files")

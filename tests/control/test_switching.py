@@ -44,7 +44,11 @@ def obs(eef=FAR, object_z=RESTING):
     }
 
 
+SCENE_CONFIG = {"z_g": 0.10, "z_p": 0.15, "N_grasp": 80, "N_place": 60}  # the values the scene above assumes
+
+
 def make(**config):
+    config = {**SCENE_CONFIG, **config}
     grasp, place = FakePolicy(0.5), FakePolicy(-0.5)
     policy = HybridPolicy(grasp, place, TransportConfig(**config), L_G, L_P)
     policy.reset(obs())
@@ -181,16 +185,16 @@ def test_reset_starts_a_fresh_episode():
 
 
 def test_act_before_reset_is_an_error():
-    policy = HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(), L_G, L_P)
+    policy = HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(**SCENE_CONFIG), L_G, L_P)
     with pytest.raises(RuntimeError, match="reset"):
         policy.act(obs())
 
 
 def test_constructor_and_observation_errors_name_the_culprit():
     with pytest.raises(TypeError, match="place_policy"):
-        HybridPolicy(FakePolicy(0.5), object(), TransportConfig(), L_G, L_P)
+        HybridPolicy(FakePolicy(0.5), object(), TransportConfig(**SCENE_CONFIG), L_G, L_P)
     with pytest.raises(ValueError, match="grasp_instruction"):
-        HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(), "", L_P)
+        HybridPolicy(FakePolicy(0.5), FakePolicy(-0.5), TransportConfig(**SCENE_CONFIG), "", L_P)
     policy, _, _ = make()
     step(policy, obs(AT_OBJECT))  # grasp
     o = obs(AT_OBJECT, LIFTED)

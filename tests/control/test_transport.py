@@ -23,8 +23,8 @@ def test_config_offsets_are_rho_then_height():
     cfg = TransportConfig(rho_o=(0.01, -0.02), z_g=0.12, rho_b=(0.03, 0.04), z_p=0.2)
     np.testing.assert_array_equal(cfg.delta_o(), [0.01, -0.02, 0.12])
     np.testing.assert_array_equal(cfg.delta_b(), [0.03, 0.04, 0.2])
-    np.testing.assert_array_equal(TransportConfig().delta_o(), [0.0, 0.0, 0.10])
-    np.testing.assert_array_equal(TransportConfig().delta_b(), [0.0, 0.0, 0.15])
+    np.testing.assert_array_equal(TransportConfig().delta_o(), [0.0, 0.0, 0.12])
+    np.testing.assert_array_equal(TransportConfig().delta_b(), [0.0, 0.0, 0.18])
 
 
 def test_controller_clips_each_axis_independently():
@@ -59,11 +59,13 @@ def test_handoff_set_boundary_is_inclusive():
 def test_coverage_bound_is_epsilon_plus_eta_plus_offset_norm():
     # 0.02 + 0.01 + ||(0.03, 0.04, 0)|| = 0.02 + 0.01 + 0.05 = 0.08
     assert coverage_bound(0.02, 0.01, [0.03, 0.04, 0.0]) == pytest.approx(0.08)
-    # defaults: epsilon 0.02, eta 0, ||delta_o|| = z_g = 0.10 -> 0.12 <= r_o = 0.20
+    # defaults: epsilon 0.02, eta 0, ||delta_o|| = z_g = 0.12 -> 0.14 <= r_o = 0.20;
+    # ||delta_b|| = z_p = 0.18 -> 0.20 <= r_b = 0.20 (on the boundary)
     cfg = TransportConfig()
-    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_o()) == pytest.approx(0.12)
+    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_o()) == pytest.approx(0.14)
     assert covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.20)
-    assert not covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.11)
+    assert not covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.13)
+    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_b()) == pytest.approx(0.20)
     assert covers(0.02, 0.03, [0.0, 0.0, 0.15], r=0.20)  # boundary: 0.20 <= 0.20
 
 

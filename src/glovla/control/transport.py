@@ -20,6 +20,12 @@ from glovla.gripper import paper_to_libero
 class TransportConfig:
     """Spatial parameters, gains and step budgets of the transport controller and switching policy.
 
+    Defaults (chosen on our scripted demos, see the README): z_g = 0.12 m puts the grasp handoff in
+    the middle of the demos' hover band above the object (the local grasp policy was brittle at
+    z_g = 0.10 m, the band's lower edge); z_p = 0.18 m carries tall objects clear of the basket rim.
+    Both satisfy the coverage condition of Eq. 12 with eta = 0 for r_o = r_b = 0.20 m:
+    epsilon + z_g = 0.14 m and epsilon + z_p = 0.20 m.
+
     Attributes:
         rho_o: horizontal grasp-approach offset from the object center, (x, y) m.
         z_g: grasp approach height above the object center, m. delta_o = (rho_o, z_g).
@@ -34,14 +40,14 @@ class TransportConfig:
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
-    z_g: float = 0.10
+    z_g: float = 0.12
     rho_b: tuple[float, float] = (0.0, 0.0)
-    z_p: float = 0.15
+    z_p: float = 0.18
     epsilon: float = 0.02
     K_p: float = 1.0
     S: float = OSC_POS_SCALE_M
     N_app: int = 120
-    N_grasp: int = 80
+    N_grasp: int = 100
     N_trans: int = 120
     N_place: int = 60
     lift_margin: float = 0.05

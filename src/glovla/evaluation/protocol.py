@@ -66,9 +66,11 @@ class RecordStore:
 
 
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
-         scenes=(None,)) -> list[dict]:
+         scenes=(None,), transport: dict | None = None) -> list[dict]:
     """Episode jobs: per task and scene, ``runs`` x ``episodes`` init states (run r: 10 r + e)."""
     jobs = []
+    # the policy id names everything that changes behaviour, so records of other settings never mix
+    policy_id = policy_spec + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
     for task in tasks:
         task = get_task(task)
         n_init = task.suite_spec.num_init_states
@@ -79,8 +81,9 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                 for e in range(episodes):
                     init = r * episodes + e
                     jobs.append({"task": task.short_name, "scene": scene, "init_index": init, "run": r,
-                                 "method": method, "policy": policy_spec, "policy_id": policy_spec,
-                                 "seed": episode_seed(seed, task.index, init), "image_size": image_size})
+                                 "method": method, "policy": policy_spec, "policy_id": policy_id,
+                                 "seed": episode_seed(seed, task.index, init), "image_size": image_size,
+                                 "transport": dict(transport or {})})
     return jobs
 
 
@@ -101,8 +104,12 @@ def eval_job(job: dict) -> dict:
         return {"suite": "libero_object", "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
                 "seed": job["seed"], "method": job["method"], "policy_id": job["policy_id"], "success": False,
                 "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
-    rec = run_episode(sim, job["task"], job["init_index"], policies, EpisodeConfig(method=job["method"]),
+    from glovla.control.transport import TransportConfig
+
+    cfg = EpisodeConfig(method=job["method"], transport=TransportConfig(**job.get("transport", {})))
+    rec = run_episode(sim, job["task"], job["init_index"], policies, cfg,
                       seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
+    rec["transport"] = job.get("transport", {})
     rec["run"] = job["run"]
     return rec
 

@@ -383,6 +383,12 @@ class LiberoSim:
             except Exception:  # pragma: no cover - teardown noise from EGL drivers
                 pass
 
+    def __del__(self):  # free the EGL context while the display still exists
+        try:
+            self.close()
+        except Exception:  # pragma: no cover
+            pass
+
     def __enter__(self):
         return self
 
