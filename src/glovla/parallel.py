@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
-import os
 from typing import Callable, Iterable, Iterator
 
 _WORKER_STATE: dict = {}
@@ -41,9 +40,7 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1)
         return
     fn_path = f"{fn.__module__}:{fn.__name__}"
     ctx = mp.get_context("spawn")
-    env = os.environ.copy()
     with ctx.Pool(processes=min(workers, len(jobs))) as pool:
         payloads = [json.dumps([fn_path, job]) for job in jobs]
         for out in pool.imap_unordered(_call, payloads, chunksize=1):
             yield json.loads(out)
-    os.environ.update(env)

@@ -107,7 +107,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     except Exception as exc:  # recorded, never silently counted as a plain failure
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc(limit=8)
-    record["steps"] = int(sim.t) if sim._task is not None else 0
+    record["steps"] = int(sim.t) if sim.built else 0
     if ctrl is not None and hasattr(ctrl, "steps_per_mode"):
         record["steps_per_mode"] = dict(ctrl.steps_per_mode)
         record["mode_timeline"] = [list(x) for x in ctrl.mode_timeline]

@@ -179,6 +179,11 @@ class LiberoSim:
         return self._task
 
     @property
+    def built(self) -> bool:
+        """Whether a task's environment is built (after the first reset)."""
+        return self._env is not None
+
+    @property
     def raw_env(self):
         """The underlying LIBERO ``OffScreenRenderEnv`` (for advanced use)."""
         if self._env is None:
