@@ -11,6 +11,9 @@ Examples::
     glovla train --data data/clips/grasp_clips.hdf5 --out ckpt/grasp --steps 3000
     glovla serve --policy vla:ckpt/full --port 8000
     glovla extract --demos data/demos/*_demo.hdf5 --out data/clips --r-o 0.2 --r-b 0.2
+    glovla eval --method glovla --policy vla:ckpt --tasks alphabet_soup --out runs/eval
+    glovla eval --method fullvla --policy vla:ckpt/full --tasks alphabet_soup --out runs/eval
+    glovla report runs/eval --out runs/report
 """
 
 from __future__ import annotations
