@@ -28,9 +28,11 @@ def test_reset_loads_the_official_init_state(sim):
     sim.reset("alphabet_soup", 2, warmup=False)
     official = sim.init_states("alphabet_soup")[2]
     np.testing.assert_allclose(sim.get_state()[1:], official[1:], atol=1e-9)
+    before = sim.observe()[K.EEF_POS]
     obs = sim.reset("alphabet_soup", 2)  # with warm-up the objects settle, the arm stays put
     assert sim.t == 0
-    assert np.linalg.norm(obs[K.EEF_POS] - sim.observe()[K.EEF_POS]) == 0.0
+    assert 0.0 < np.linalg.norm(obs[K.EEF_POS] - before) < 0.01
+    assert np.abs(sim.get_state()[1:] - official[1:]).max() > 1e-6  # the warm-up steps did run
 
 
 def test_observation_keys_shapes_and_ranges(sim):
