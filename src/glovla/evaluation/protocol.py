@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import os
-import time
 from pathlib import Path
 
 import numpy as np
@@ -125,7 +124,6 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True)
         return ("libero_object", j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
     todo = [j for j in jobs if key(j) not in done or done[key(j)].get("error")]
-    t0 = time.perf_counter()
     for rec in tqdm(run_jobs(eval_job, todo, workers=workers), total=len(todo), desc="eval", unit="ep",
                     disable=not progress):
         store.append(rec)

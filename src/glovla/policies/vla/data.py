@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import h5py
 import numpy as np
 
 from glovla.expert.recording import DemoFileError, demo_names, open_demos
