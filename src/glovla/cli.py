@@ -220,17 +220,35 @@ def _transport_overrides(items) -> dict:
     return out
 
 
+def _scenes_arg(suite: str, values) -> list:
+    """Scenes to evaluate: ``[None]`` (clean) for libero_object; ids for libero_challenge."""
+    suites = ("libero_object", "libero_challenge")
+    if suite not in suites:
+        raise ValueError(f"unknown --suite {suite!r}; valid: {list(suites)}")
+    if suite == "libero_object":
+        if values:
+            raise ValueError("--scenes needs --suite libero_challenge")
+        return [None]
+    from glovla.challenge import CLEAN, select
+
+    keys = [v for v in (values or []) if v != CLEAN]
+    out = [None] if values and CLEAN in values else []
+    if keys or not values:
+        out += [s.id for s in select(keys)]
+    return out
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.policies.factory import parse_spec
 
-    if args.suite != "libero_object":
-        raise ValueError(f"--suite {args.suite!r} is not available yet; valid: ['libero_object']")
     parse_spec(args.method, args.policy)  # fail fast on a bad spec
+    scenes = _scenes_arg(args.suite, args.scenes)
     tasks = _tasks_arg(args.tasks)
     size = _image_size_for(args.method, args.policy, args.image_size)
     transport = _transport_overrides(args.transport)
-    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size, transport=transport)
+    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size,
+                scenes=scenes, transport=transport)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json)
     summary = summarize(records)
     from glovla.io import write_json_atomic
@@ -239,7 +257,7 @@ def cmd_eval(args) -> int:
     if args.json:
         _print_json(summary)
         return 0
-    print(f"{'method':<8} {'task':<18} {'success (mean±std over runs)':>30} {'episodes':>9} {'errors':>7} "
+    print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} {'episodes':>9} {'errors':>7} "
           f"{'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
     for r in summary["rows"]:
         sd = f" ± {r['success_std']:.1f}" if r["success_std"] is not None else ""
@@ -247,7 +265,7 @@ def cmd_eval(args) -> int:
         q = f"{r['queries_per_episode']:.1f}" if r["queries_per_episode"] is not None else "-"
         pt = f"{r['policy_time_s']:.2f}" if r["policy_time_s"] is not None else "-"
         w = f"{r['wall_s']:.1f}" if r["wall_s"] is not None else "-"
-        print(f"{r['method']:<8} {r['task']:<18} {ms:>30} {r['episodes']:>9} {r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
+        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} {r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
     errs = [r for r in records if r.get("error")]
     if errs:
         print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); first: {errs[0]['error']}")
@@ -296,6 +314,94 @@ def cmd_demo(args) -> int:
     print(f"summary: {s['demos']}/{len(results)} successful demos, replay "
           f"{'reproduces every demo' if rep['all_ok'] else 'DIVERGES'}; {time.perf_counter() - t0:.0f} s; file {path}")
     return 0 if rep["all_ok"] else 1
+
+
+
+# ----------------------------------------------------------------------------- challenge
+def _challenge_scenes(values) -> list:
+    """``--scenes`` for challenge commands: ids, difficulties, types, or 'clean' (None)."""
+    from glovla.challenge import CLEAN, select
+
+    keys = [v for v in (values or []) if v != CLEAN]
+    out = [None] if values and CLEAN in values else []
+    if keys or not values:
+        out += [s.id for s in select(keys)]
+    return out
+
+
+def cmd_challenge_list(args) -> int:
+    from glovla.challenge import LEVELS, select
+
+    scenes = select(args.scenes)
+    if args.json:
+        _print_json({"scenes": [s.to_dict() for s in scenes],
+                     "levels": {k: {str(lv): dict(v) for lv, v in t.items()} for k, t in LEVELS.items()}})
+        return 0
+    print(f"{'id':<16} {'difficulty':<10} {'seed':>5}  perturbations")
+    for s in scenes:
+        print(f"{s.id:<16} {s.difficulty:<10} {s.seed:>5}  {s.description}")
+    counts = {d: sum(1 for s in scenes if s.difficulty == d) for d in ("easy", "medium", "hard")}
+    print(f"{len(scenes)} scenes: " + ", ".join(f"{n} {d}" for d, n in counts.items()))
+    return 0
+
+
+def cmd_challenge_feasibility(args) -> int:
+    from glovla.challenge import feasibility as F
+
+    scenes = _challenge_scenes(args.scenes)
+    tasks = _tasks_arg(args.tasks)
+    n_init = tasks[0].suite_spec.num_init_states
+    if not (1 <= args.episodes <= n_init):
+        raise ValueError(f"--episodes must be in [1, {n_init}], got {args.episodes}")
+    t0 = time.perf_counter()
+    records = F.run(scenes, tasks, list(range(args.episodes)), args.out, workers=args.workers, seed=args.seed,
+                    progress=not args.json)
+    tab = F.table(records)
+    tab["summary"]["wall_s"] = round(time.perf_counter() - t0, 1)
+    from glovla.io import write_json_atomic
+
+    write_json_atomic(Path(args.out) / "feasibility.json", tab)
+    if args.json:
+        _print_json(tab)
+        return 0
+    names = [t.short_name for t in tasks]
+    short = {n: n[:6] for n in names}
+    print(f"{'scene':<16}" + "".join(f"{short[n]:>7}" for n in names))
+    by = {(p["scene"], p["task"]): p for p in tab["pairs"]}
+    for sc in scenes:
+        cells = []
+        for n in names:
+            p = by.get((sc, n))
+            cells.append(f"{100 * p['rate']:>6.0f}{'' if p['feasible'] else '!'}" if p else f"{'-':>7}")
+        print(f"{sc or 'clean':<16}" + "".join(f"{c:>7}" for c in cells))
+    sm = tab["summary"]
+    print(f"{sm['feasible_pairs']}/{sm['pairs']} pairs at >= {100 * sm['bar']:.0f} % "
+          f"({sm['episodes']} episodes; lowest {100 * (sm['min_rate'] or 0):.0f} %; '!' marks a pair below the bar)")
+    print(f"records -> {Path(args.out) / 'feasibility.jsonl'}")
+    return 0 if sm["feasible_pairs"] == sm["pairs"] else 1
+
+
+def cmd_challenge_render(args) -> int:
+    from glovla.challenge import preview
+
+    if args.image_size is None:
+        args.image_size = 256 if args.scene else 128
+
+    if args.scene:
+        scene = None if args.scene == "clean" else args.scene
+        if scene is not None:
+            from glovla.challenge import get_scene
+
+            get_scene(scene)
+        out = preview.render_scene(args.task, scene, args.out, init_index=args.init, image_size=args.image_size)
+    else:
+        scenes = _challenge_scenes(args.scenes)
+        if not args.scenes:
+            scenes = [None] + scenes  # the clean scene first, for comparison
+        out = preview.contact_sheet(args.task, scenes, args.out, init_index=args.init, image_size=args.image_size,
+                                    workers=args.workers, progress=sys.stderr.isatty())
+    print(f"wrote {out}")
+    return 0
 
 
 # ----------------------------------------------------------------------------- parser
@@ -353,7 +459,9 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(fn=cmd_extract)
 
     ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
-    ev.add_argument("--suite", default="libero_object")
+    ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
+    ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
+                    "or 'clean' (default with --suite libero_challenge: all 50)")
     ev.add_argument("--method", choices=["glovla", "fullvla"], required=True)
     ev.add_argument("--policy", required=True, help="vla:PATH | grasp=vla:P,place=vla:Q | oracle | expert")
     ev.add_argument("--tasks", nargs="*")
@@ -373,6 +481,32 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", required=True)
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(fn=cmd_report)
+
+
+    ch = sub.add_parser("challenge", help="LIBERO-Challenge: the 50 perturbed scenes").add_subparsers(
+        dest="challenge_cmd", required=True)
+    cl = ch.add_parser("list", help="print the scene registry")
+    cl.add_argument("--scenes", nargs="*", help="ids, difficulties (easy/medium/hard) or perturbation types")
+    cl.add_argument("--json", action="store_true")
+    cl.set_defaults(fn=cmd_challenge_list)
+    cf = ch.add_parser("feasibility", help="scripted-expert success per scene x task (bar: 90 %%)")
+    cf.add_argument("--scenes", nargs="*", help="ids, difficulties, types or 'clean' (default: all 50)")
+    cf.add_argument("--tasks", nargs="*", help="indices or names (default: all 10)")
+    cf.add_argument("--episodes", type=int, default=10, help="init states per pair, from index 0")
+    cf.add_argument("--workers", type=int, default=1)
+    cf.add_argument("--seed", type=int, default=0)
+    cf.add_argument("--out", default="runs/feasibility", help="records (resumed) and feasibility.json")
+    cf.add_argument("--json", action="store_true")
+    cf.set_defaults(fn=cmd_challenge_feasibility)
+    cr = ch.add_parser("render", help="picture of one scene, or a contact sheet of many (agentview | wrist)")
+    cr.add_argument("--task", required=True)
+    cr.add_argument("--scene", help="one scene id (or 'clean'); without it, a contact sheet")
+    cr.add_argument("--scenes", nargs="*", help="contact-sheet scenes (default: clean + all 50)")
+    cr.add_argument("--init", type=int, default=0, help="official init state index")
+    cr.add_argument("--image-size", type=int, default=None)
+    cr.add_argument("--workers", type=int, default=1)
+    cr.add_argument("--out", required=True, help="PNG path")
+    cr.set_defaults(fn=cmd_challenge_render)
 
     from glovla.policies.server import build_parser as _serve_parser
 

@@ -77,7 +77,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     timed = {k: TimedPolicy(p) for k, p in policies.items()}
     max_steps = config.max_steps or task.suite_spec.max_steps
     record = {
-        "suite": task.suite, "scene": scene, "task": task.short_name, "init_index": int(init_index),
+        "suite": task.suite if scene in (None, "clean") else "libero_challenge", "scene": scene, "task": task.short_name, "init_index": int(init_index),
         "seed": int(seed), "method": config.method, "policy_id": policy_id, "success": False, "steps": 0,
         "steps_per_mode": {}, "mode_timeline": [], "policy_queries": 0, "policy_time_s": 0.0, "renders": 0,
         "handoffs": [], "wall_s": 0.0, "error": None,
@@ -89,7 +89,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     ctrl = None
     try:
         ctrl = build_controller(config.method, task, timed, config.transport)
-        obs = sim.reset(task, init_index)
+        obs = sim.reset(task, init_index, scene=scene)
         ctrl.reset(obs)
         success = sim.success()
         while sim.t < max_steps and not success:

@@ -24,6 +24,11 @@ from glovla.sim import get_task
 EPISODES_PER_RUN = 10
 
 
+def suite_of(scene: str | None) -> str:
+    """``libero_object`` for the clean scene, ``libero_challenge`` for a challenge scene."""
+    return "libero_object" if scene in (None, "clean") else "libero_challenge"
+
+
 def episode_key(r: dict) -> tuple:
     return (r["suite"], r.get("scene"), r["task"], int(r["init_index"]), r["method"], r["policy_id"])
 
@@ -100,7 +105,7 @@ def eval_job(job: dict) -> dict:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))
     except Exception as exc:  # a policy that cannot be built is an error record, not a crash
-        return {"suite": "libero_object", "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
+        return {"suite": suite_of(job["scene"]), "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
                 "seed": job["seed"], "method": job["method"], "policy_id": job["policy_id"], "success": False,
                 "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
     from glovla.control.transport import TransportConfig
@@ -121,7 +126,7 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True)
     done = store.latest()
 
     def key(j):
-        return ("libero_object", j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
+        return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
     todo = [j for j in jobs if key(j) not in done or done[key(j)].get("error")]
     for rec in tqdm(run_jobs(eval_job, todo, workers=workers), total=len(todo), desc="eval", unit="ep",

@@ -47,8 +47,11 @@ def run_expert_episode(
     pixels: bool = False,
     max_steps: int | None = None,
     settle_steps: int = 5,
+    scene=None,
 ) -> tuple[dict, Trajectory | None]:
     """Run the expert from official init state ``init_index``; stop at success (+ settle steps).
+
+    ``scene`` is a LIBERO-Challenge scene id (``None`` = clean LIBERO-Object).
 
     Returns ``(result, trajectory)``; ``trajectory`` is ``None`` unless ``record``. The result holds
     ``success``, ``steps`` and the expert's sampled parameters.
@@ -56,7 +59,7 @@ def run_expert_episode(
     task = get_task(task)
     max_steps = max_steps or task.suite_spec.max_steps
     t0 = time.perf_counter()
-    obs = sim.reset(task, init_index)
+    obs = sim.reset(task, init_index, scene=scene)
     expert = ScriptedExpert(sim, seed=seed)
     traj = Trajectory() if record else None
     success, after = False, 0
@@ -87,6 +90,7 @@ def run_expert_episode(
                 break
     result = {
         "task": task.short_name,
+        "scene": scene,
         "init_index": int(init_index),
         "seed": int(seed),
         "success": bool(success),

@@ -18,6 +18,8 @@ from __future__ import annotations
 import atexit
 import math
 import weakref
+import zlib
+from pathlib import Path
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,6 +134,20 @@ class _BodyBox:
         return (lo + hi) / 2.0
 
 
+def _write_scene_bddl(scene, source_path: str) -> str:
+    """Write ``scene``'s BDDL next to our LIBERO config (atomically); return its path."""
+    from glovla.io import atomic_path
+    from glovla.sim.libero_setup import cache_dir
+
+    out = Path(cache_dir()) / "scenes" / scene.bddl_name
+    text = scene.bddl(Path(source_path).read_text(encoding="utf-8"))
+    if not out.is_file() or out.read_text(encoding="utf-8") != text:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(out) as tmp:
+            Path(tmp).write_text(text, encoding="utf-8")
+    return str(out)
+
+
 _LIVE: "weakref.WeakSet[LiberoSim]" = weakref.WeakSet()
 _ATEXIT_REGISTERED = False
 
@@ -167,6 +183,7 @@ class LiberoSim:
         self._object_box: _BodyBox | None = None
         self._basket_box: _BodyBox | None = None
         self._other_boxes: dict[str, _BodyBox] = {}
+        self._scene = None
         self.t = 0  # control steps since the end of warm-up
         self.renders = 0  # camera frames rendered since construction
         _LIVE.add(self)
@@ -190,13 +207,18 @@ class LiberoSim:
             raise RuntimeError("call reset(task, init_index) first")
         return self._env
 
-    def _build(self, task: TaskSpec) -> None:
+    def _build(self, task: TaskSpec, scene=None) -> None:
         setup_libero()
         from libero.libero.envs import OffScreenRenderEnv
 
         if self._env is not None:
             self.close()
         bddl = f"{libero_path('bddl_files')}/{task.bddl_file}"
+        if scene is not None:
+            bddl = _write_scene_bddl(scene, bddl)
+            # LIBERO's sampler parks the added objects with numpy's global RNG; seed it so that
+            # their resting poses (which bind() records) are the same in every build.
+            np.random.seed(zlib.crc32(scene.bddl_name.encode()))
         size = int(self.config.image_size)
         self._env = OffScreenRenderEnv(
             bddl_file_name=bddl,
@@ -221,32 +243,63 @@ class LiberoSim:
         self._init_states = np.asarray(
             load_initial_states(f"{libero_path('init_states')}/{task.init_states_file}")
         )
+        if scene is not None:
+            scene.bind(inner, _BodyBox)
+        self._scene = scene
         self._task = task
 
     def init_states(self, task) -> np.ndarray:
-        """The official init states of ``task``, (N, state_dim) float."""
+        """The official init states of ``task``, (N, state_dim) float (clean layout)."""
         task = get_task(task)
         if self._task != task:
             self._build(task)
         return self._init_states
 
     # ------------------------------------------------------------------ episode API
-    def reset(self, task, init_index: int, warmup: bool = True) -> dict:
+    def _ensure(self, task: TaskSpec, scene) -> None:
+        """Build ``task`` in ``scene`` (``None`` = clean) unless that is what is built."""
+        scene_id = None if scene in (None, "clean") else getattr(scene, "id", scene)
+        current = self._scene.spec.id if self._scene is not None else None
+        if self._task != task or current != scene_id:
+            challenge = None
+            if scene_id is not None:
+                from glovla.challenge import ChallengeScene, get_scene
+
+                challenge = ChallengeScene(get_scene(scene), task)
+            self._build(task, challenge)
+
+    @property
+    def scene(self):
+        """The :class:`glovla.challenge.ChallengeScene` built, or ``None`` for the clean task."""
+        return self._scene
+
+    def reset(self, task, init_index: int, warmup: bool = True, scene=None) -> dict:
         """Load official init state ``init_index`` of ``task`` and run the suite's warm-up.
 
-        Returns the observation (no pixels). Raises ``KeyError`` for an unknown task and
+        Args:
+            task: index, short or full name (see :mod:`glovla.sim.tasks`).
+            init_index: which official init state, 0..49.
+            warmup: run the suite's no-op warm-up steps.
+            scene: a LIBERO-Challenge scene id (``"clutter-3"``), a ``SceneSpec``, or ``None`` /
+                ``"clean"`` for clean LIBERO-Object. The task objects start where the official init
+                state puts them; added objects where the scene seed and that state put them.
+
+        Returns the observation (no pixels). Raises ``KeyError`` for an unknown task or scene and
         ``IndexError`` for an init index outside the official range.
         """
         task = get_task(task)
-        if self._task != task:
-            self._build(task)
+        self._ensure(task, scene)
         n = len(self._init_states)
         if not (isinstance(init_index, (int, np.integer)) and 0 <= init_index < n):
             raise IndexError(f"init_index must be an int in [0, {n - 1}] for {task.short_name}, got {init_index!r}")
         return self.reset_to_state(self._init_states[int(init_index)], warmup=warmup)
 
     def reset_to_state(self, state, warmup: bool = True) -> dict:
-        """Reset to a flattened MuJoCo state (as stored in ``states``), then warm up if asked."""
+        """Reset to a flattened MuJoCo state (as stored in ``states``), then warm up if asked.
+
+        In a challenge scene, ``state`` may be a clean (official) state: the scene's added objects
+        are then placed by :meth:`glovla.challenge.ChallengeScene.place`.
+        """
         env = self.raw_env
         env.env.sim.reset()  # clears warm-start and controller history so episodes are reproducible
         env.reset()
@@ -254,13 +307,38 @@ class LiberoSim:
             gripper = getattr(robot, "gripper", None)
             if gripper is not None and hasattr(gripper, "current_action"):
                 gripper.current_action = np.zeros_like(gripper.current_action)
-        env.set_init_state(np.asarray(state, dtype=np.float64))
+        state = np.asarray(state, dtype=np.float64)
+        scene = self._scene
+        if scene is not None:
+            scene.apply_appearance(env.env.sim.model)
+            if state.shape == (scene.clean_state_dim,):
+                self._place_scene_objects(scene, state)
+            else:
+                env.set_init_state(state)
+        else:
+            env.set_init_state(state)
         self.t = 0
         if warmup:
             spec = self.task.suite_spec
             for _ in range(spec.warmup_steps):
                 env.step(np.asarray(spec.warmup_action))
         return self.observe()
+
+    def _place_scene_objects(self, scene, official_state: np.ndarray) -> None:
+        env = self.raw_env
+        env.set_init_state(scene.expand_state(official_state))  # task objects as official, added parked
+        data = env.env.sim.data
+        fps = {self.task.object_name: self.object_bounds(), self.task.basket_name: self.basket_bounds()}
+        added = {o.name for o in scene.added}
+        fps.update({n: b for n, b in self.other_object_bounds().items() if n not in added})
+        eef = np.asarray(data.site_xpos[env.env.robots[0].eef_site_id])
+        poses = scene.place(official_state, fps, eef[:2])
+        full = scene.expand_state(official_state)
+        nq = env.env.sim.model.nq
+        qpos = full[1:1 + nq]
+        scene.write_poses(qpos, poses)
+        full[1:1 + nq] = qpos
+        env.set_init_state(full)
 
     def signals_from_states(self, task, states) -> dict[str, np.ndarray]:
         """Recover per-step signals from flattened MuJoCo ``states`` (T, D) by loading each one.
@@ -382,6 +460,7 @@ class LiberoSim:
         """Free the simulator and its EGL context (idempotent)."""
         env, self._env = self._env, None
         self._task = None
+        self._scene = None
         if env is not None:
             try:
                 env.close()

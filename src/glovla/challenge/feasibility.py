@@ -1,0 +1,117 @@
+"""Feasibility of LIBERO-Challenge: the privileged scripted expert on every scene x task pair.
+
+A scene is feasible for a task when the expert succeeds on >= 90 % of the init states tried
+(issue 5's bar). One job is one (scene, task) pair over a list of init states, so a worker builds
+each pair's environment once. Results are appended, one JSON line per episode with fsync, to
+``OUT/feasibility.jsonl``; rerunning the same command skips what is recorded.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from glovla.expert.rollout import _worker_sim, episode_seed, run_expert_episode
+from glovla.parallel import run_jobs
+from glovla.sim import get_task
+
+#: The feasibility bar: expert success rate per scene x task pair.
+FEASIBLE_RATE = 0.90
+
+
+def pair_job(job: dict) -> dict:
+    """Worker entry point: the expert over ``job["inits"]`` of one (scene, task) pair."""
+    from glovla.challenge.scene import SceneBuildError
+
+    sim = _worker_sim()
+    task = get_task(job["task"])
+    out = []
+    for init in job["inits"]:
+        seed = episode_seed(job["seed"], task.index, init)
+        try:
+            res, _ = run_expert_episode(sim, task, init, seed, scene=job["scene"])
+            res["error"] = None
+        except SceneBuildError as exc:  # a scene that cannot be built for this init is infeasible
+            res = {"task": task.short_name, "scene": job["scene"], "init_index": init, "seed": seed,
+                   "success": False, "steps": 0, "error": f"{type(exc).__name__}: {exc}"}
+        out.append(res)
+    return {"results": out}
+
+
+def _key(r: dict) -> tuple:
+    return (r["scene"], r["task"], int(r["init_index"]))
+
+
+def load(out_dir) -> dict[tuple, dict]:
+    path = Path(out_dir) / "feasibility.jsonl"
+    rows: dict[tuple, dict] = {}
+    if path.is_file():
+        with open(path, encoding="utf-8") as fh:
+            for line in fh:
+                if line.endswith("\n"):
+                    try:
+                        r = json.loads(line)
+                    except json.JSONDecodeError:
+                        continue
+                    rows[_key(r)] = r
+    return rows
+
+
+def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int = 1, seed: int = 0,
+        progress: bool = True) -> list[dict]:
+    """Run the expert on every pair (skipping recorded episodes); returns all records asked for."""
+    from tqdm import tqdm
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    done = load(out_dir)
+    tasks = [get_task(t) for t in tasks]
+    jobs = []
+    for scene in scenes:
+        for task in tasks:
+            todo = [i for i in inits if (scene, task.short_name, i) not in done]
+            if todo:
+                jobs.append({"scene": scene, "task": task.short_name, "inits": todo, "seed": seed})
+    total = sum(len(j["inits"]) for j in jobs)
+    path = out_dir / "feasibility.jsonl"
+    with tqdm(total=total, desc="feasibility", unit="ep", disable=not progress) as bar, \
+            open(path, "a", encoding="utf-8") as fh:
+        for res in run_jobs(pair_job, jobs, workers=workers):
+            for r in res["results"]:
+                fh.write(json.dumps(r, sort_keys=True) + "\n")
+                done[_key(r)] = r
+            fh.flush()
+            os.fsync(fh.fileno())
+            bar.update(len(res["results"]))
+    return [done[(s, t.short_name, i)] for s in scenes for t in tasks for i in inits if (s, t.short_name, i) in done]
+
+
+def table(records: list[dict]) -> dict:
+    """``{"pairs": [{scene, task, episodes, successes, rate, feasible, errors}], "summary": {...}}``."""
+    pairs: dict[tuple, dict] = {}
+    for r in records:
+        p = pairs.setdefault((r["scene"], r["task"]), {"scene": r["scene"], "task": r["task"], "episodes": 0,
+                                                        "successes": 0, "errors": 0, "failed_inits": []})
+        p["episodes"] += 1
+        p["successes"] += int(bool(r["success"]))
+        p["errors"] += int(bool(r.get("error")))
+        if not r["success"]:
+            p["failed_inits"].append(int(r["init_index"]))
+    rows = []
+    for p in pairs.values():
+        p["rate"] = p["successes"] / p["episodes"]
+        p["feasible"] = p["rate"] >= FEASIBLE_RATE
+        rows.append(p)
+    rates = [p["rate"] for p in rows]
+    summary = {
+        "pairs": len(rows),
+        "episodes": int(sum(p["episodes"] for p in rows)),
+        "feasible_pairs": int(sum(p["feasible"] for p in rows)),
+        "min_rate": float(min(rates)) if rates else None,
+        "mean_rate": float(np.mean(rates)) if rates else None,
+        "bar": FEASIBLE_RATE,
+    }
+    return {"pairs": rows, "summary": summary}

@@ -1,0 +1,108 @@
+"""Scene planning without the simulator: which assets, the BDDL edit, placement rules."""
+
+import math
+
+import numpy as np
+import pytest
+
+from glovla.challenge import (
+    ChallengeScene,
+    assets,
+    get_scene,
+    parse_scene,
+    plan_objects,
+)
+from glovla.challenge.scene import (
+    PLACEMENT,
+    _quat_mul,
+    _quat_z,
+    _segment_distance,
+    scene_bddl,
+)
+from glovla.sim import TASKS, get_task
+
+BDDL = """(define (problem LIBERO_Floor_Manipulation)
+  (:regions
+      (bin_region
+          (:target floor)
+      )
+  )
+  (:objects
+    ketchup_1 - ketchup
+    basket_1 - basket
+  )
+  (:init
+    (On ketchup_1 floor_target_object_region)
+  )
+  (:goal
+    (And (In ketchup_1 basket_1_contain_region))
+  )
+)
+"""
+
+
+def test_plan_uses_the_right_pools_and_is_deterministic():
+    scene = get_scene("hard-06")  # clutter 5, distraction 4, obstruction 3
+    for task in TASKS:
+        a, b = plan_objects(scene, task), plan_objects(scene, task)
+        assert a == b
+        roles = [o.role for o in a]
+        assert roles == ["obstacle"] * 1 + ["distractor"] * 2 + ["clutter"] * 6  # placement order (levels: 1, 2, 6)
+        scene_objects = {t.short_name for t in TASKS} | {"basket"}
+        for o in a:
+            assert o.category not in scene_objects  # nothing of the task's own kind
+            if o.role == "distractor":
+                assert o.category in assets.LOOKALIKES[task.short_name]
+            if o.role == "obstacle":
+                assert assets.OBSTACLES[o.category] <= 0.14
+        assert len({o.name for o in a}) == len(a)
+
+
+def test_obstacle_height_follows_severity():
+    for sev, cap in ((1, 0.06), (2, 0.11), (3, 0.14)):
+        spec = parse_scene({"id": "o-1", "difficulty": "easy", "seed": 5,
+                            "perturbations": [{"type": "obstruction", "severity": sev}]})
+        for task in TASKS:
+            (o,) = plan_objects(spec, task)
+            assert assets.OBSTACLES[o.category] <= cap
+
+
+def test_bddl_keeps_goal_and_appends_objects_last():
+    added = plan_objects(get_scene("clutter-2"), get_task("ketchup"))
+    out = scene_bddl(BDDL, added)
+    assert "(In ketchup_1 basket_1_contain_region)" in out
+    objects = out[out.index("(:objects"):out.index("(:init")]
+    lines = [ln.strip() for ln in objects.splitlines() if " - " in ln]
+    assert lines[:2] == ["ketchup_1 - ketchup", "basket_1 - basket"]  # the task's objects first
+    assert lines[2:] == [f"{o.name} - {o.category}" for o in added]
+    for i, o in enumerate(added):
+        assert f"(On {o.name} floor_glovla_park_{i})" in out
+        assert f"(glovla_park_{i}" in out
+    assert out.count("(") == out.count(")")
+    assert scene_bddl(BDDL, ()) == BDDL
+
+
+def test_look_depends_on_the_scene_only():
+    spec = get_scene("hard-08")  # illumination 5 bright, visual shift 5
+    a = ChallengeScene(spec, get_task(0)).look
+    b = ChallengeScene(spec, get_task(7)).look
+    assert a["light"]["mode"] == "bright" and a["light"]["scale"] == pytest.approx(2.40)
+    np.testing.assert_allclose(a["camera"]["shift"], b["camera"]["shift"])
+    assert np.linalg.norm(a["camera"]["shift"]) == pytest.approx(0.10)
+    assert a["materials"]["retexture"] is True
+    assert "light" not in ChallengeScene(get_scene("clutter-1"), get_task(0)).look
+
+
+def test_geometry_helpers():
+    q = _quat_mul(_quat_z(math.pi / 2), _quat_z(math.pi / 2))
+    np.testing.assert_allclose(np.abs(q), [0, 0, 0, 1], atol=1e-12)  # two quarter turns = a half turn
+    assert _segment_distance(np.array([0.0, 1.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(1.0)
+    assert _segment_distance(np.array([3.0, 0.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(2.0)
+    assert PLACEMENT["gap_basket"] > 0
+
+
+def test_assets_tables_are_consistent():
+    assert set(assets.LOOKALIKES) == {t.short_name for t in TASKS}
+    groceries = {t.short_name for t in TASKS}
+    assert not (set(assets.CLUTTER) & groceries)
+    assert all(0 < h < 0.15 for h in assets.OBSTACLES.values())

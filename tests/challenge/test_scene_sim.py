@@ -1,0 +1,117 @@
+"""Challenge scenes in the simulator: official task-object poses, collision-free additions,
+determinism across builds, unchanged success predicate, and visible appearance changes."""
+
+import numpy as np
+import pytest
+
+from glovla import constants as K
+from glovla.challenge import get_scene
+from glovla.sim import LiberoSim, SimConfig
+
+pytestmark = pytest.mark.sim
+
+TASK = "ketchup"
+
+
+@pytest.fixture(scope="module")
+def scene_sim():
+    s = LiberoSim(SimConfig(image_size=64))
+    yield s
+    s.close()
+
+
+def test_task_objects_start_at_the_official_init_state(scene_sim, sim):
+    official = sim.init_states(TASK)[5]
+    scene_sim.reset(TASK, 5, scene="medium-06", warmup=False)  # clutter + distraction + obstruction
+    full = scene_sim.get_state()
+    sc = scene_sim.scene
+    nq0 = sc._clean_nq
+    assert full.shape[0] == official.shape[0] + 13 * len(sc.added)
+    np.testing.assert_array_equal(full[1:1 + nq0], official[1:1 + nq0])  # robot + task objects as official
+    # the success predicate is LIBERO's own for the clean task (same goal)
+    goal = scene_sim.raw_env.env.parsed_problem["goal_state"]
+    sim.reset(TASK, 5)
+    assert goal == sim.raw_env.env.parsed_problem["goal_state"]
+    assert not scene_sim.success()
+
+
+def test_added_objects_are_clear_of_target_basket_and_each_other(scene_sim):
+    for init in (0, 7, 19):
+        scene_sim.reset(TASK, init, scene="hard-03")
+        tgt_lo, tgt_hi = scene_sim.object_bounds()
+        bas_lo, bas_hi = scene_sim.basket_bounds()
+        boxes = scene_sim.other_object_bounds()
+        added = [o.name for o in scene_sim.scene.added]
+        assert len(added) == 1 + 2 + 6
+        for name in added:
+            lo, hi = boxes[name]
+            assert lo[2] > -0.01 and lo[2] < 0.02, f"{name} is not standing on the floor after warm-up"
+            for olo, ohi in ((tgt_lo, tgt_hi), (bas_lo, bas_hi)):  # no xy overlap with target or basket
+                overlap = np.minimum(hi[:2], ohi[:2]) - np.maximum(lo[:2], olo[:2])
+                assert np.any(overlap <= 0), f"{name} overlaps the target or basket at init {init}"
+        for i, a in enumerate(added):
+            for b in added[i + 1:]:
+                ov = np.minimum(boxes[a][1], boxes[b][1]) - np.maximum(boxes[a][0], boxes[b][0])
+                assert np.any(ov <= 0.0), f"{a} and {b} intersect"
+
+
+def test_same_scene_and_init_give_identical_states_across_builds():
+    states = []
+    for _ in range(2):
+        with LiberoSim(SimConfig(image_size=64)) as s:
+            s.reset(TASK, 3, scene="clutter-2")
+            for _ in range(5):
+                s.step([0.2, 0, -0.1, 0, 0, 0, -1])
+            states.append(s.get_state())
+    np.testing.assert_array_equal(states[0], states[1])
+
+
+def test_poses_depend_on_the_init_state(scene_sim):
+    def added_xy(init):
+        scene_sim.reset(TASK, init, scene="clutter-2", warmup=False)
+        b = scene_sim.other_object_bounds()
+        return np.array([(b[o.name][0] + b[o.name][1])[:2] / 2 for o in scene_sim.scene.added])
+
+    a, b, c = added_xy(1), added_xy(2), added_xy(1)
+    np.testing.assert_array_equal(a, c)
+    assert np.abs(a - b).max() > 0.01
+
+
+def _mean_brightness(s, scene):
+    s.reset(TASK, 0, scene=scene)
+    return float(s.observe(pixels=True)[K.IMAGE].mean())
+
+
+def test_illumination_darkens_and_brightens(scene_sim):
+    clean = _mean_brightness(scene_sim, None)
+    dark = _mean_brightness(scene_sim, "illumination-5")  # severity 4, dark
+    bright = _mean_brightness(scene_sim, "illumination-6")  # severity 5, bright
+    assert get_scene("illumination-5").get("illumination").options["mode"] == "dark"
+    assert dark < 0.7 * clean < clean < bright
+
+
+def test_visual_shift_moves_the_agentview_camera_only(scene_sim):
+    scene_sim.reset(TASK, 0)
+    raw = scene_sim.raw_env.env.sim.model
+    cam = raw.camera_name2id("agentview")
+    pos0, fov0 = raw.cam_pos[cam].copy(), float(raw.cam_fovy[cam])
+    wrist0 = raw.cam_pos[raw.camera_name2id("robot0_eye_in_hand")].copy()
+    clean_img = scene_sim.observe(pixels=True)[K.IMAGE].astype(float)
+    scene_sim.reset(TASK, 0, scene="visual-shift-6")
+    raw = scene_sim.raw_env.env.sim.model
+    assert np.linalg.norm(raw.cam_pos[cam] - pos0) == pytest.approx(0.10, abs=1e-6)
+    assert abs(float(raw.cam_fovy[cam]) - fov0) == pytest.approx(10.0)
+    np.testing.assert_allclose(raw.cam_pos[raw.camera_name2id("robot0_eye_in_hand")], wrist0)
+    img = scene_sim.observe(pixels=True)[K.IMAGE].astype(float)
+    assert np.abs(img - clean_img).mean() > 20.0
+    # a second reset re-applies from the originals: no drift
+    scene_sim.reset(TASK, 1, scene="visual-shift-6")
+    assert np.linalg.norm(raw.cam_pos[cam] - pos0) == pytest.approx(0.10, abs=1e-6)
+
+
+def test_switching_back_to_clean_restores_the_clean_scene(scene_sim, sim):
+    scene_sim.reset(TASK, 2, scene="clutter-1")
+    scene_sim.reset(TASK, 2)
+    sim.reset(TASK, 2)
+    assert scene_sim.scene is None
+    np.testing.assert_array_equal(scene_sim.get_state(), sim.get_state())
