@@ -9,10 +9,10 @@ Examples::
     glovla demos info data/demos/alphabet_soup_demo.hdf5
     glovla demos replay data/demos/alphabet_soup_demo.hdf5
     glovla train --data data/clips/grasp_clips.hdf5 --out ckpt/grasp --steps 3000
-    glovla serve --policy vla:ckpt/full --port 8000
+    glovla serve --policy ckpt:ckpt/full --port 8000
     glovla extract --demos data/demos/*_demo.hdf5 --out data/clips --r-o 0.2 --r-b 0.2
-    glovla eval --method glovla --policy vla:ckpt --tasks alphabet_soup --out runs/eval
-    glovla eval --method fullvla --policy vla:ckpt/full --tasks alphabet_soup --out runs/eval
+    glovla eval --method glovla --policy ckpt:ckpt --tasks alphabet_soup --out runs/eval
+    glovla eval --method fullvla --policy ckpt:ckpt/full --tasks alphabet_soup --out runs/eval
     glovla report runs/eval --out runs/report
 """
 
@@ -187,13 +187,13 @@ def _image_size_for(method: str, spec: str, given: int | None) -> int:
     """--image-size, or the image size our small-VLA checkpoints were trained at, or 128."""
     if given:
         return given
-    from glovla.policies.factory import parse_spec
+    from glovla.policies.factory import parse_spec, scheme_of
 
     for s in parse_spec(method, spec).values():
-        if s.startswith("vla:"):
+        if scheme_of(s) == "ckpt":
             from glovla.policies.vla.checkpoint import read_config
 
-            return int(read_config(s[4:])["model"]["image_size"])
+            return int(read_config(s.split(":", 1)[1])["model"]["image_size"])
     return 128
 
 
@@ -463,7 +463,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50)")
     ev.add_argument("--method", choices=["glovla", "fullvla"], required=True)
-    ev.add_argument("--policy", required=True, help="vla:PATH | grasp=vla:P,place=vla:Q | oracle | expert")
+    ev.add_argument("--policy", required=True, help="ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
+                    "lerobot:PATH | oracle | expert, or grasp=SPEC,place=SPEC")
     ev.add_argument("--tasks", nargs="*")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per run")
     ev.add_argument("--runs", type=int, default=5)

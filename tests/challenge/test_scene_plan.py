@@ -59,12 +59,18 @@ def test_plan_uses_the_right_pools_and_is_deterministic():
 
 
 def test_obstacle_height_follows_severity():
-    for sev, cap in ((1, 0.06), (2, 0.11), (3, 0.14)):
+    heights = []
+    for sev in range(1, 6):
         spec = parse_scene({"id": "o-1", "difficulty": "easy", "seed": 5,
                             "perturbations": [{"type": "obstruction", "severity": sev}]})
+        level = spec.get("obstruction").params
+        hs = set()
         for task in TASKS:
             (o,) = plan_objects(spec, task)
-            assert assets.OBSTACLES[o.category] <= cap
+            hs.add(assets.OBSTACLES[o.category])
+        assert all(level["min_height"] < h <= level["max_height"] for h in hs)
+        heights.append(min(hs))
+    assert heights == sorted(heights)  # higher severity, taller obstacle
 
 
 def test_bddl_keeps_goal_and_appends_objects_last():

@@ -46,7 +46,8 @@ def test_summary_is_mean_and_sample_std_over_runs_and_errors_are_apart():
 
 
 def test_policy_specs():
-    assert parse_spec("glovla", "vla:ck") == {"grasp": "vla:ck/grasp", "place": "vla:ck/place"}
+    assert parse_spec("glovla", "vla:ck") == {"grasp": "ckpt:ck/grasp", "place": "ckpt:ck/place"}
+    assert parse_spec("glovla", "ckpt:ck") == {"grasp": "ckpt:ck/grasp", "place": "ckpt:ck/place"}
     assert parse_spec("glovla", "grasp=vla:a,place=oracle") == {"grasp": "vla:a", "place": "oracle"}
     assert parse_spec("fullvla", "expert") == {"full": "expert"}
     with pytest.raises(ValueError, match="missing"):

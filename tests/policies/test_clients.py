@@ -191,8 +191,10 @@ def test_server_binds_loopback_by_default_and_refuses_bad_ports():
 
 def test_served_policy_specs_name_the_valid_options():
     assert isinstance(make_served_policy("zero"), ZeroPolicy)
-    with pytest.raises(ValueError, match="'vla:PATH', 'zero'"):
+    with pytest.raises(ValueError, match="valid: zero, ckpt:PATH, vla:PATH, openpi://HOST:PORT"):
         make_served_policy("openpi")
+    with pytest.raises(ValueError, match="to serve"):
+        make_served_policy("oracle")  # needs a simulator
     assert serve_main(["--policy", "nonsense", "--port", "0"]) == 2
 
 

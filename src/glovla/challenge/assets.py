@@ -34,8 +34,8 @@ LOOKALIKES: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "orange_juice": ("red_orange_juice", "yellow_milk", "bigger_milk"),
 })
 
-#: Obstacles and their heights, m: an obstruction of severity s uses those no taller than
-#: ``LEVELS["obstruction"][s]["max_height"]``.
+#: Obstacles and their heights, m: an obstruction of severity s uses those whose height is in
+#: ``LEVELS["obstruction"][s]``'s band.
 OBSTACLES: Mapping[str, float] = MappingProxyType({
     "white_bowl": 0.034,
     "glazed_rim_porcelain_ramekin": 0.042,

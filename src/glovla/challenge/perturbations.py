@@ -61,12 +61,15 @@ LEVELS: Mapping[str, Mapping[int, Mapping[str, float]]] = MappingProxyType({
         4: {"cam_shift": 0.08, "cam_rot_deg": 6.0, "fov_deg": 8.0, "tint": 0.34, "retexture": 1},
         5: {"cam_shift": 0.10, "cam_rot_deg": 7.5, "fov_deg": 10.0, "tint": 0.42, "retexture": 1},
     },
-    # Obstacles on the straight path from the gripper's start to the target, no taller than
-    # ``max_height`` (m) so that an approach at the start height clears them.
+    # One obstacle on the straight path from the gripper's start to the target; severity is its
+    # height, in the band (min_height, max_height] m. Capped so that an approach at the start
+    # height clears it. (Two obstacles do not fit in that corridor beside the task's objects.)
     "obstruction": {
-        1: {"count": 1, "max_height": 0.06}, 2: {"count": 1, "max_height": 0.11},
-        3: {"count": 1, "max_height": 0.14}, 4: {"count": 2, "max_height": 0.11},
-        5: {"count": 2, "max_height": 0.14},
+        1: {"count": 1, "min_height": 0.00, "max_height": 0.045},
+        2: {"count": 1, "min_height": 0.045, "max_height": 0.06},
+        3: {"count": 1, "min_height": 0.06, "max_height": 0.09},
+        4: {"count": 1, "min_height": 0.09, "max_height": 0.11},
+        5: {"count": 1, "min_height": 0.11, "max_height": 0.14},
     },
 })
 

@@ -40,8 +40,9 @@ PLACEMENT = MappingProxyType({
     "robot_base_clearance": 0.30,  #: distance from the robot base's axis, m
     "gap_objects": 0.02,  #: between any two objects
     "gap_basket": 0.05,  #: to the basket (so nothing stands on it or over its opening)
-    "gap_target_clutter": 0.06,  #: clutter to the target
-    "gap_target_near": 0.02,  #: look-alikes and obstacles to the target
+    #: to the target, per role: an obstacle stands in the corridor, not where the open fingers
+    #: descend (a tall one beside the target blocks the grasp); look-alikes stand close
+    "gap_target": {"clutter": 0.06, "obstacle": 0.06, "distractor": 0.03},
     "corridor_clearance": 0.04,  #: clutter to the start->target and target->basket paths
     "gap_obstacle": 0.005,  #: obstacles to the task's other objects (they stand in a crowded path)
     #: where obstacles stand: (from, to) as fractions of the start->target path and the largest
@@ -84,7 +85,8 @@ def plan_objects(spec: SceneSpec, task: TaskSpec) -> tuple[AddedObject, ...]:
     cats: list[tuple[str, str]] = []
     p = spec.get("obstruction")
     if p is not None:
-        pool = [c for c, h in assets.OBSTACLES.items() if h <= p.params["max_height"] + 1e-9]
+        lo, hi = p.params["min_height"], p.params["max_height"]
+        pool = [c for c, h in assets.OBSTACLES.items() if lo < h <= hi + 1e-9]
         cats += [(c, "obstacle") for c in _choose(rng, pool, int(p.params["count"]))]
     p = spec.get("distraction")
     if p is not None:
@@ -169,6 +171,48 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(p - (a + s * ab)))
 
 
+def body_points_xy(raw, data, body_id: int) -> np.ndarray:
+    """Floor-plane points (N, 2) of a body subtree's collision geometry, world frame, m.
+
+    Mesh geoms contribute their vertices, other geoms the corners of their bounding boxes, so a
+    round object's footprint is its circle, not the circle around its bounding box.
+    """
+    import mujoco
+
+    parent = np.asarray(raw.body_parentid)
+
+    def in_tree(b):
+        while True:
+            if b == body_id:
+                return True
+            if b == 0:
+                return False
+            b = int(parent[b])
+
+    geoms = [g for g in range(raw.ngeom) if in_tree(int(raw.geom_bodyid[g]))]
+    solid = [g for g in geoms if raw.geom_contype[g] or raw.geom_conaffinity[g]] or geoms
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    pts = []
+    for g in solid:
+        R = np.asarray(data.geom_xmat[g]).reshape(3, 3)
+        if raw.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            m = int(raw.geom_dataid[g])
+            a, n = int(raw.mesh_vertadr[m]), int(raw.mesh_vertnum[m])
+            local = np.asarray(raw.mesh_vert[a:a + n], dtype=float)
+        else:
+            aabb = np.asarray(raw.geom_aabb[g])
+            local = aabb[:3] + signs * aabb[3:]
+        pts.append((local @ R.T + np.asarray(data.geom_xpos[g]))[:, :2])
+    return np.concatenate(pts, axis=0)
+
+
+def footprint_of(points_xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (2,) and radius (m) of the circle around ``points_xy`` centred on their xy box."""
+    lo, hi = points_xy.min(axis=0), points_xy.max(axis=0)
+    c = (lo + hi) / 2
+    return c, float(np.linalg.norm(points_xy - c, axis=1).max())
+
+
 @dataclass
 class _Footprint:
     center: np.ndarray  # (2,) m
@@ -213,8 +257,8 @@ class ChallengeScene:
         return scene_bddl(source, self.added)
 
     # ------------------------------------------------------------------ binding
-    def bind(self, inner_env, box_factory) -> None:
-        """Learn the layout of the built model; ``box_factory(model, body_id)`` makes a bounding box.
+    def bind(self, inner_env) -> None:
+        """Learn the layout of the built model (added objects' joints, rest poses, footprints).
 
         Called once after the environment is built and reset (added objects at their parked poses).
         """
@@ -230,16 +274,14 @@ class ChallengeScene:
                 raise SceneBuildError(f"added object {obj.name} has no free joint in the built model")
             qa, va = int(raw.jnt_qposadr[jid]), int(raw.jnt_dofadr[jid])
             body = inner_env.obj_body_id[obj.name]
-            lo, hi = box_factory(model, body).bounds(data)
+            center, radius = footprint_of(body_points_xy(raw, data, body))
             pos = np.asarray(data.qpos[qa:qa + 3]).copy()
             quat = np.asarray(data.qpos[qa + 3:qa + 7]).copy()
             # The sampler may have turned the object about z; measure the footprint offset at yaw 0.
             yaw = math.atan2(2 * (quat[0] * quat[3] + quat[1] * quat[2]), 1 - 2 * (quat[2] ** 2 + quat[3] ** 2))
-            c = (np.asarray(lo[:2]) + np.asarray(hi[:2])) / 2 - pos[:2]
             rot = np.array([[math.cos(-yaw), -math.sin(-yaw)], [math.sin(-yaw), math.cos(-yaw)]])
             self._bound.append(_Bound(
-                obj, qa, va, float(pos[2]), _quat_mul(_quat_z(-yaw), quat), rot @ c,
-                0.5 * float(np.hypot(*(np.asarray(hi[:2]) - np.asarray(lo[:2])))),
+                obj, qa, va, float(pos[2]), _quat_mul(_quat_z(-yaw), quat), rot @ (center - pos[:2]), radius,
             ))
         # The added objects' joints come last (LIBERO adds objects in :objects order, ours after
         # the task's own), so the official state is a prefix of ours. Checked, not assumed:
@@ -282,21 +324,15 @@ class ChallengeScene:
 
         Args:
             official_state: the init state (clean layout); with the scene seed it fixes the poses.
-            scene_footprints: ``{name: (lo, hi)}`` world boxes of the task's own objects at that state.
+            scene_footprints: ``{name: (center_xy, radius)}`` of the task's own objects at that
+                state (see :func:`footprint_of`), m.
             eef_xy: the gripper's start position in the floor plane, m.
         """
         P = PLACEMENT
         rng = self.pose_rng(official_state)
-        tgt_lo, tgt_hi = scene_footprints[self.task.object_name]
-        bas_lo, bas_hi = scene_footprints[self.task.basket_name]
-
-        def fp(lo, hi):
-            lo, hi = np.asarray(lo), np.asarray(hi)
-            return _Footprint((lo[:2] + hi[:2]) / 2, 0.5 * float(np.hypot(*(hi[:2] - lo[:2]))))
-
-        target, basket = fp(tgt_lo, tgt_hi), fp(bas_lo, bas_hi)
-        others = [fp(lo, hi) for n, (lo, hi) in scene_footprints.items()
-                  if n not in (self.task.object_name, self.task.basket_name)]
+        fps = {n: _Footprint(np.asarray(c, float), float(r)) for n, (c, r) in scene_footprints.items()}
+        target, basket = fps[self.task.object_name], fps[self.task.basket_name]
+        others = [f for n, f in fps.items() if n not in (self.task.object_name, self.task.basket_name)]
         start = np.asarray(eef_xy, dtype=float)[:2]
         placed: list[_Footprint] = []
         poses: dict[str, tuple] = {}
@@ -313,7 +349,7 @@ class ChallengeScene:
         normal = np.array([-path[1], path[0]]) / max(np.linalg.norm(path), 1e-9)
         for b in self._bound:
             r, role = b.radius, b.obj.role
-            gap_target = P["gap_target_clutter"] if role == "clutter" else P["gap_target_near"]
+            gap_target = P["gap_target"][role]
             near = (self.spec.get("distraction").params["near"] if role == "distractor" else None)
             for attempt in range(P["tries"]):
                 if role == "obstacle":

@@ -10,7 +10,7 @@ traceback; unlike openpi's server, the connection then stays open and keeps serv
 
 Binds 127.0.0.1 unless told otherwise. Policy specs (``--policy``):
 
-- ``vla:PATH``  our small VLA from a checkpoint directory (needs ``glovla[torch]``);
+- ``ckpt:PATH`` (or ``vla:PATH``) our small VLA from a checkpoint directory (needs ``glovla[torch]``);
 - ``zero``      :class:`ZeroPolicy`, a (10, 7) chunk of zero motion with the gripper open (tests).
 
 Usage::
@@ -69,15 +69,23 @@ class ZeroPolicy(BasePolicy):
 
 
 def make_served_policy(spec: str) -> Policy:
-    """The policy a ``--policy`` spec names (see the module docstring)."""
-    kind, _, arg = spec.partition(":")
-    if kind == "zero" and not arg:
+    """The policy a ``--policy`` spec names: ``zero``, or any learned-policy spec of
+    :mod:`glovla.policies.factory` (``ckpt:PATH``, ``openpi://``, ``gr00t://``, ``lerobot:PATH``;
+    a remote one makes this server a relay). Privileged stand-ins need a simulator: not served."""
+    if spec.strip() == "zero":
         return ZeroPolicy()
-    if kind == "vla" and arg:
-        from glovla.policies.vla.policy import SmallVLAPolicy
+    from glovla.policies.factory import SCHEMES, scheme_of
 
-        return SmallVLAPolicy(arg)
-    raise ValueError(f"unknown policy spec {spec!r} to serve; valid: 'vla:PATH', 'zero'")
+    try:
+        kind = scheme_of(spec)
+    except ValueError:
+        kind = None
+    if kind in (None, "oracle", "expert"):
+        valid = ["zero"] + [s for s in SCHEMES if s not in ("oracle", "expert")]
+        raise ValueError(f"unknown policy spec {spec!r} to serve; valid: {', '.join(valid)}")
+    from glovla.policies.factory import _build
+
+    return _build(spec, None, "full", 0)
 
 
 class PolicyServer:

@@ -244,7 +244,7 @@ class LiberoSim:
             load_initial_states(f"{libero_path('init_states')}/{task.init_states_file}")
         )
         if scene is not None:
-            scene.bind(inner, _BodyBox)
+            scene.bind(inner)
         self._scene = scene
         self._task = task
 
@@ -327,11 +327,14 @@ class LiberoSim:
     def _place_scene_objects(self, scene, official_state: np.ndarray) -> None:
         env = self.raw_env
         env.set_init_state(scene.expand_state(official_state))  # task objects as official, added parked
-        data = env.env.sim.data
-        fps = {self.task.object_name: self.object_bounds(), self.task.basket_name: self.basket_bounds()}
+        from glovla.challenge.scene import body_points_xy, footprint_of
+
+        inner = env.env
+        data = inner.sim.data
+        raw = inner.sim.model._model
         added = {o.name for o in scene.added}
-        fps.update({n: b for n, b in self.other_object_bounds().items() if n not in added})
-        eef = np.asarray(data.site_xpos[env.env.robots[0].eef_site_id])
+        fps = {n: footprint_of(body_points_xy(raw, data, b)) for n, b in inner.obj_body_id.items() if n not in added}
+        eef = np.asarray(data.site_xpos[inner.robots[0].eef_site_id])
         poses = scene.place(official_state, fps, eef[:2])
         full = scene.expand_state(official_state)
         nq = env.env.sim.model.nq

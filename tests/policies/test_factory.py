@@ -1,0 +1,70 @@
+"""The one policy-spec grammar of every --policy: schemes, roles and clear errors."""
+
+import pytest
+
+from glovla.policies.factory import make_policies, parse_spec, scheme_of
+
+
+@pytest.mark.parametrize("spec, kind", [
+    ("ckpt:runs/ck", "ckpt"), ("vla:runs/ck", "ckpt"), ("openpi://127.0.0.1:8000", "openpi"),
+    ("gr00t://localhost:5555", "gr00t"), ("lerobot:/models/pi0", "lerobot"), ("oracle", "oracle"),
+    ("expert", "expert"),
+])
+def test_schemes(spec, kind):
+    assert scheme_of(spec) == kind
+
+
+def test_unknown_scheme_lists_the_valid_ones():
+    with pytest.raises(ValueError) as e:
+        scheme_of("http://127.0.0.1:8000")
+    assert "unknown policy spec 'http://127.0.0.1:8000'" in str(e.value)
+    for s in ("ckpt:PATH", "openpi://HOST:PORT", "gr00t://HOST:PORT", "lerobot:PATH", "oracle", "expert"):
+        assert s in str(e.value)
+    with pytest.raises(ValueError, match="missing its argument"):
+        scheme_of("ckpt:")
+
+
+def test_one_remote_spec_plays_both_local_roles():
+    assert parse_spec("glovla", "openpi://127.0.0.1:8000") == {
+        "grasp": "openpi://127.0.0.1:8000", "place": "openpi://127.0.0.1:8000"}
+    assert parse_spec("glovla", "grasp=gr00t://h:1,place=openpi://h:2") == {
+        "grasp": "gr00t://h:1", "place": "openpi://h:2"}
+
+
+def test_ckpt_dir_with_roles_or_one_checkpoint(tmp_path):
+    (tmp_path / "single").mkdir()
+    (tmp_path / "single" / "config.json").write_text("{}")
+    one = f"ckpt:{tmp_path / 'single'}"
+    assert parse_spec("glovla", one) == {"grasp": one, "place": one}
+    (tmp_path / "both" / "grasp").mkdir(parents=True)
+    assert parse_spec("glovla", f"ckpt:{tmp_path / 'both'}") == {
+        "grasp": f"ckpt:{tmp_path / 'both' / 'grasp'}", "place": f"ckpt:{tmp_path / 'both' / 'place'}"}
+    assert parse_spec("fullvla", one) == {"full": one}
+
+
+def test_stand_ins_only_where_they_fit():
+    with pytest.raises(ValueError, match="for FullVLA use 'expert'"):
+        parse_spec("fullvla", "oracle")
+    with pytest.raises(ValueError, match="for GloVLA use 'oracle'"):
+        parse_spec("glovla", "expert")
+    with pytest.raises(ValueError, match="unknown policy spec"):
+        parse_spec("glovla", "grasp=oracle,place=pi0")
+
+
+def test_remote_clients_are_built_without_connecting_and_cached():
+    from glovla.policies.clients.gr00t import Gr00tClientPolicy
+    from glovla.policies.clients.openpi import OpenPIClientPolicy
+
+    cache = {}
+    # nothing listens on these ports: building must not connect (connections open on first use)
+    a = make_policies("glovla", "grasp=openpi://127.0.0.1:9,place=gr00t://127.0.0.1:9", sim=None, cache=cache)
+    assert isinstance(a["grasp"], OpenPIClientPolicy) and isinstance(a["place"], Gr00tClientPolicy)
+    b = make_policies("glovla", "grasp=openpi://127.0.0.1:9,place=gr00t://127.0.0.1:9", sim=None, cache=cache)
+    assert a["grasp"] is b["grasp"] and a["place"] is b["place"]
+    with pytest.raises(ValueError, match="port must be an integer"):
+        make_policies("fullvla", "openpi://127.0.0.1:99999", sim=None)
+
+
+def test_lerobot_spec_fails_clearly_without_a_checkpoint(tmp_path):
+    with pytest.raises(FileNotFoundError, match="not a LeRobot pretrained_model directory"):
+        make_policies("fullvla", f"lerobot:{tmp_path}", sim=None)
