@@ -317,6 +317,49 @@ def cmd_demo(args) -> int:
 
 
 
+def cmd_rollout(args) -> int:
+    """One episode with any policy spec; prints its record, optionally saves the agentview video."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.expert.rollout import episode_seed
+    from glovla.policies.factory import make_policies, parse_spec
+    from glovla.sim import LiberoSim, SimConfig, get_task
+
+    parse_spec(args.method, args.policy)
+    task = get_task(args.task)
+    scene = None if args.scene in (None, "clean") else args.scene
+    if scene is not None:
+        from glovla.challenge import get_scene
+
+        get_scene(scene)
+    size = _image_size_for(args.method, args.policy, args.image_size)
+    seed = episode_seed(args.seed, task.index, args.init)
+    cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**_transport_overrides(args.transport)),
+                        record_video=bool(args.video))
+    with LiberoSim(SimConfig(image_size=size)) as sim:
+        policies = make_policies(args.method, args.policy, sim, seed=seed)
+        rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
+    frames = rec.pop("video", None)
+    if args.video and frames is not None and len(frames):
+        from glovla.evaluation.video import write_gif
+
+        rec["video"] = str(write_gif(frames, args.video, fps=args.fps))
+    if args.json:
+        _print_json(rec)
+    else:
+        outcome = "success" if rec["success"] else ("ERROR" if rec["error"] else "failure")
+        print(f"{args.method} {task.short_name} init {args.init} scene {scene or 'clean'}: {outcome} "
+              f"in {rec['steps']} steps, {rec['policy_queries']} policy queries, "
+              f"{rec['policy_time_s']:.2f} s in the policy, {rec['wall_s']:.1f} s wall")
+        if rec["steps_per_mode"]:
+            print("steps per mode:", rec["steps_per_mode"])
+        if rec["error"]:
+            print(rec["error"])
+        if rec.get("video"):
+            print(f"video -> {rec['video']}")
+    return 0 if not rec["error"] else 1
+
+
 # ----------------------------------------------------------------------------- challenge
 def _challenge_scenes(values) -> list:
     """``--scenes`` for challenge commands: ids, difficulties, types, or 'clean' (None)."""
@@ -483,6 +526,21 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(fn=cmd_report)
 
+
+    ro = sub.add_parser("rollout", help="one episode with any policy spec (record as JSON, optional GIF)")
+    ro.add_argument("--method", required=True, choices=["glovla", "fullvla"])
+    ro.add_argument("--policy", required=True, help="ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
+                    "lerobot:PATH | oracle | expert, or grasp=SPEC,place=SPEC")
+    ro.add_argument("--task", required=True)
+    ro.add_argument("--init", type=int, default=0, help="official init state index")
+    ro.add_argument("--scene", help="LIBERO-Challenge scene id (default: clean)")
+    ro.add_argument("--seed", type=int, default=0)
+    ro.add_argument("--image-size", type=int, default=None)
+    ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE")
+    ro.add_argument("--video", help="write the agentview frames to this GIF")
+    ro.add_argument("--fps", type=int, default=20)
+    ro.add_argument("--json", action="store_true")
+    ro.set_defaults(fn=cmd_rollout)
 
     ch = sub.add_parser("challenge", help="LIBERO-Challenge: the 50 perturbed scenes").add_subparsers(
         dest="challenge_cmd", required=True)
