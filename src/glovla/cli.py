@@ -249,7 +249,7 @@ def cmd_eval(args) -> int:
     transport = _transport_overrides(args.transport)
     jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size,
                 scenes=scenes, transport=transport)
-    records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json)
+    records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos)
     summary = summarize(records)
     from glovla.io import write_json_atomic
 
@@ -282,7 +282,8 @@ def cmd_report(args) -> int:
     else:
         for t in tables.values():
             print(to_markdown(t))
-        print(f"tables (.md, .csv, .tex) -> {args.out}")
+        print(f"tables (.md, .csv, .tex) and plots -> {args.out}")
+        print(f"report -> {Path(args.out) / 'report.html'}")
     return 0
 
 
@@ -502,6 +503,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(fn=cmd_extract)
 
     ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
+    ev.add_argument("--videos", type=int, default=0, metavar="K",
+                    help="save an agentview GIF of the first K init states per task and scene (for the report)")
     ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50)")

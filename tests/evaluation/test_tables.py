@@ -3,7 +3,17 @@
 import json
 
 from glovla.evaluation.protocol import RecordStore
-from glovla.evaluation.tables import cost_table, load_records, table1, to_csv, to_latex, to_markdown, write_report
+from glovla.evaluation.tables import (
+    cost_table,
+    load_records,
+    table1,
+    table2,
+    table3,
+    to_csv,
+    to_latex,
+    to_markdown,
+    write_report,
+)
 
 
 def _records():
@@ -44,3 +54,50 @@ def test_write_report_from_a_records_directory(tmp_path):
         for ext in ("md", "csv", "tex"):
             assert (tmp_path / "rep" / f"{name}.{ext}").stat().st_size > 50
     assert json.loads((tmp_path / "rep" / "tables.json").read_text())["table1"]["rows"][0][3] == "+25.0"
+
+
+def _challenge_records():
+    """FullVLA succeeds on 2 of 10 episodes per (scene, task), GloVLA on 9 - except clutter-1 (all)."""
+    rows = []
+    for scene in ("clutter-1", "clutter-2", "hard-01", "medium-02"):
+        for task in ("milk", "butter"):
+            for method, k in (("fullvla", 2), ("glovla", 10 if scene == "clutter-1" else 9)):
+                for e in range(10):
+                    rows.append({"suite": "libero_challenge", "scene": scene, "task": task, "init_index": e,
+                                 "run": 0, "method": method, "policy_id": method, "success": e < k, "error": None,
+                                 "policy_queries": 10, "policy_time_s": 0.1, "renders": 20, "steps": 150,
+                                 "wall_s": 2.0})
+    # an error is reported apart, never counted: this one would otherwise lower GloVLA on hard-01
+    rows.append({**rows[-1], "init_index": 10, "success": False, "error": "RemotePolicyError: boom"})
+    return rows
+
+
+def test_table2_groups_by_difficulty_and_type():
+    t = table2(_challenge_records())
+    rows = {(r[0], r[1]): r for r in t["rows"]}
+    assert rows[("All", "All challenge scenes")] == ["All", "All challenge scenes", "4", "20.0 ± 0.0",
+                                                     "92.5 ± 5.0", "+72.5"]
+    assert rows[("Easy", "Single perturbations")][2:] == ["2", "20.0 ± 0.0", "95.0 ± 7.1", "+75.0"]
+    assert rows[("", "Clutter")][2:] == ["2", "20.0 ± 0.0", "95.0 ± 7.1", "+75.0"]
+    assert rows[("Hard", "4-5 perturbations")][2:] == ["1", "20.0", "90.0", "+70.0"]
+    assert ("", "Illumination") not in rows  # no records, no row
+
+
+def test_table3_task_by_type():
+    t = table3(_challenge_records())
+    assert t["header"] == ["task", "clutter FullVLA", "clutter GloVLA"]
+    assert t["rows"][0] == ["Butter", "20.0 ± 0.0", "95.0 ± 7.1"]  # official task order: butter before milk
+    assert t["rows"][-1] == ["**Average**", "20.0 ± 0.0", "95.0 ± 0.0"]
+    md = to_markdown(t)
+    assert "| Butter | 20.0 ± 0.0 | 95.0 ± 7.1 |" in md
+
+
+def test_report_writes_challenge_tables_only_with_challenge_records(tmp_path):
+    clean, chal = tmp_path / "clean", tmp_path / "chal"
+    for d, recs in ((clean, _records()), (chal, _challenge_records())):
+        store = RecordStore(d)
+        for r in recs:
+            store.append(r)
+    assert set(write_report([clean], tmp_path / "r1")) == {"table1", "cost"}
+    assert set(write_report([clean, chal], tmp_path / "r2")) == {"table1", "cost", "table2", "table3"}
+    assert (tmp_path / "r2" / "table2.tex").read_text().count(r"\\") >= 4

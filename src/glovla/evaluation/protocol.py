@@ -110,20 +110,41 @@ def eval_job(job: dict) -> dict:
                 "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
     from glovla.control.transport import TransportConfig
 
-    cfg = EpisodeConfig(method=job["method"], transport=TransportConfig(**job.get("transport", {})))
+    video = job.get("video")  # path relative to the output directory, or None
+    cfg = EpisodeConfig(method=job["method"], transport=TransportConfig(**job.get("transport", {})),
+                        record_video=bool(video))
     rec = run_episode(sim, job["task"], job["init_index"], policies, cfg,
                       seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
+    frames = rec.pop("video", None)
+    if video and frames is not None and len(frames):
+        from glovla.evaluation.video import write_gif
+
+        write_gif(frames, Path(job["out_dir"]) / video, fps=20, every=2)
+        rec["video"] = video
     rec["transport"] = job.get("transport", {})
     rec["run"] = job["run"]
     return rec
 
 
-def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True) -> list[dict]:
-    """Run the jobs not yet recorded without error; returns all latest records for ``jobs``."""
+def video_path(job: dict) -> str:
+    """Where an episode's GIF goes, relative to the output directory."""
+    return f"videos/{job['method']}/{job['scene'] or 'clean'}/{job['task']}_{int(job['init_index']):02d}.gif"
+
+
+def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0) -> list[dict]:
+    """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
+
+    ``videos``: record an agentview GIF for the first ``videos`` init states of each (task, scene);
+    the same init states for both methods, so a report can show them side by side.
+    """
     from tqdm import tqdm
 
     store = RecordStore(out_dir)
     done = store.latest()
+    jobs = [dict(j) for j in jobs]
+    for j in jobs:
+        if videos and int(j["init_index"]) < videos:
+            j["video"], j["out_dir"] = video_path(j), str(Path(out_dir))
 
     def key(j):
         return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])

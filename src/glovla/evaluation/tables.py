@@ -1,8 +1,16 @@
-"""Tables from episode records alone: Table I (per task, FullVLA vs GloVLA) and inference cost.
+"""Tables from episode records alone: Tables I-III of the paper and inference cost.
 
-Every number is recomputed from ``records.jsonl`` files; nothing is re-run. Success is reported as
-mean +- sample std over run-level success rates (the paper's protocol); a setting with a single run
-reports aggregate success only. Output as Markdown, CSV and LaTeX.
+Every number is recomputed from ``records.jsonl`` files; nothing is re-run. Errors (a policy that
+failed, a server gone) are counted apart and never as successes or failures.
+
+- Table I (clean LIBERO-Object, per task): success as mean +- sample std over run-level success
+  rates (the paper's protocol); a setting with a single run reports aggregate success only.
+- Table II (LIBERO-Challenge, per difficulty and perturbation group): a scene's success is the mean
+  over its tasks of the per-task success rate; a group reports mean +- sample std over its scenes.
+- Table III (LIBERO-Challenge, task x perturbation type, over the 6 easy scenes of each type):
+  mean +- sample std over those scenes of the per-(scene, task) success rate.
+
+Output as Markdown, CSV and LaTeX.
 """
 
 from __future__ import annotations
@@ -80,6 +88,106 @@ def cost_table(records: list[dict]) -> dict:
     return {"title": "Inference cost per episode", "header": header, "rows": body}
 
 
+# ------------------------------------------------------------------------------ LIBERO-Challenge
+METHODS = ("fullvla", "glovla")
+METHOD_LABEL = {"fullvla": "FullVLA", "glovla": "GloVLA"}
+
+
+def _mean_std(v: list[float]) -> tuple[float | None, float | None]:
+    if not v:
+        return None, None
+    return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
+
+
+def scene_task_rates(records: list[dict]) -> dict[tuple, float]:
+    """``{(method, scene, task): success %}`` over the error-free challenge episodes."""
+    acc: dict[tuple, list[bool]] = {}
+    for r in records:
+        if r.get("scene") in (None, "clean") or r.get("error"):
+            continue
+        acc.setdefault((r["method"], r["scene"], r["task"]), []).append(bool(r["success"]))
+    return {k: 100.0 * float(np.mean(v)) for k, v in acc.items()}
+
+
+def _scene_rates(rates: dict[tuple, float], method: str) -> dict[str, float]:
+    per: dict[str, list[float]] = {}
+    for (m, scene, _task), v in rates.items():
+        if m == method:
+            per.setdefault(scene, []).append(v)
+    return {s: float(np.mean(v)) for s, v in per.items()}
+
+
+def _diff(a, b) -> str:
+    return f"{b - a:+.1f}" if a is not None and b is not None else "-"
+
+
+def table2(records: list[dict]) -> dict:
+    """Table II: per difficulty and perturbation group, FullVLA vs GloVLA (see module docstring)."""
+    from glovla.challenge import TYPES, get_scene
+
+    rates = scene_task_rates(records)
+    per_method = {m: _scene_rates(rates, m) for m in METHODS}
+    scenes = sorted({s for m in METHODS for s in per_method[m]})
+    specs = {s: get_scene(s) for s in scenes}
+    groups = [("All", "All challenge scenes", scenes),
+              ("Easy", "Single perturbations", [s for s in scenes if specs[s].difficulty == "easy"])]
+    groups += [("", t.replace("_", " ").capitalize(),
+                [s for s in scenes if specs[s].difficulty == "easy" and specs[s].types == (t,)]) for t in TYPES]
+    groups += [("Medium", "2-3 perturbations", [s for s in scenes if specs[s].difficulty == "medium"]),
+               ("Hard", "4-5 perturbations", [s for s in scenes if specs[s].difficulty == "hard"])]
+    body = []
+    for diff, name, members in groups:
+        if not members:
+            continue
+        cells = []
+        means = []
+        for m in METHODS:
+            mean, std = _mean_std([per_method[m][s] for s in members if s in per_method[m]])
+            cells.append(_fmt(mean, std))
+            means.append(mean)
+        body.append([diff, name, str(len(members)), *cells, _diff(*means)])
+    return {"title": "Table II: LIBERO-Challenge by difficulty and perturbation group "
+                     "(success %, mean ± std over scenes)",
+            "header": ["difficulty", "perturbation group", "scenes", "FullVLA", "GloVLA", "Δ (points)"],
+            "rows": body}
+
+
+def table3(records: list[dict]) -> dict:
+    """Table III: task x perturbation type over the easy scenes of each type (see module docstring)."""
+    from glovla.challenge import TYPES
+
+    rates = scene_task_rates(records)
+    single = {t: [s.id for s in _easy_scenes_of(t)] for t in TYPES}
+    tasks = sorted({k[2] for k in rates}, key=lambda t: get_task(t).index)
+    types = [t for t in TYPES if any(k[1] in single[t] for k in rates)]
+    header = ["task"] + [f"{t.replace('_', ' ')} {METHOD_LABEL[m]}" for t in types for m in METHODS]
+    body = []
+    col_means: dict[tuple, list[float]] = {}
+    for task in tasks:
+        row = [get_task(task).object_label.title()]
+        for t in types:
+            for m in METHODS:
+                v = [rates[(m, s, task)] for s in single[t] if (m, s, task) in rates]
+                mean, std = _mean_std(v)
+                row.append(_fmt(mean, std))
+                if mean is not None:
+                    col_means.setdefault((t, m), []).append(mean)
+        body.append(row)
+    avg = ["**Average**"]
+    for t in types:
+        for m in METHODS:
+            avg.append(_fmt(*_mean_std(col_means.get((t, m), []))))
+    body.append(avg)
+    return {"title": "Table III: LIBERO-Challenge, task x perturbation type over its 6 easy scenes "
+                     "(success %, mean ± std over scenes)", "header": header, "rows": body}
+
+
+def _easy_scenes_of(type_: str):
+    from glovla.challenge import all_scenes
+
+    return [s for s in all_scenes() if s.difficulty == "easy" and s.types == (type_,)]
+
+
 def to_markdown(t: dict) -> str:
     lines = [f"**{t['title']}**", "", "| " + " | ".join(t["header"]) + " |",
              "|" + "|".join(" --- " for _ in t["header"]) + "|"]
@@ -108,18 +216,43 @@ def to_latex(t: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(dirs, out_dir) -> dict:
-    """Write Table I and the cost table as .md, .csv and .tex into ``out_dir``; returns the tables."""
+def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict:
+    """Write the tables (.md, .csv, .tex), the plots (.png) and ``report.html`` into ``out_dir``.
+
+    Returns the tables; ``out_dir/report.html`` embeds tables, plots and up to ``max_videos``
+    FullVLA | GloVLA video pairs (episodes recorded with ``glovla eval --videos K``).
+    """
     from glovla.io import atomic_path
 
-    records = load_records(dirs)
+    roots: dict[int, Path] = {}
+    records = []
+    for d in dirs:
+        rs = load_records([d])
+        for r in rs:
+            roots[id(r)] = Path(d)
+        records.extend(rs)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tables = {"table1": table1(records), "cost": cost_table(records)}
+    if any(r.get("scene") not in (None, "clean") for r in records):
+        tables["table2"] = table2(records)
+        tables["table3"] = table3(records)
     for name, t in tables.items():
         for ext, fn in (("md", to_markdown), ("csv", to_csv), ("tex", to_latex)):
             with atomic_path(out / f"{name}.{ext}") as tmp:
                 tmp.write_text(fn(t))
     with atomic_path(out / "tables.json") as tmp:
         tmp.write_text(json.dumps(tables, indent=2, ensure_ascii=False))
+    if html:
+        from glovla.evaluation import plots
+        from glovla.evaluation.html import video_pairs, write_html
+
+        pdir = out / "plots"
+        pdir.mkdir(exist_ok=True)
+        made = [plots.plot_clean(records, pdir / "clean_per_task.png"),
+                plots.plot_groups(records, pdir / "challenge_groups.png"),
+                plots.plot_heatmaps(records, pdir / "challenge_heatmaps.png")]
+        counts = {"episodes": len(records), "errors": sum(1 for r in records if r.get("error"))}
+        write_html(out / "report.html", tables, [p for p in made if p is not None],
+                   video_pairs(records, roots, limit=max_videos), [str(d) for d in dirs], counts)
     return tables

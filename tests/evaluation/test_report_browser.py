@@ -1,0 +1,66 @@
+"""The HTML report in a real headless browser: tables, plots and video pairs all decode.
+
+Needs Chromium (Debian's ``chromium`` package; ``.ci/run`` installs it). Skips, saying so, on a
+machine without it.
+"""
+
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from glovla.evaluation.protocol import RecordStore
+from glovla.evaluation.tables import write_report
+from glovla.evaluation.video import write_gif
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def _records(tmp_path):
+    d = tmp_path / "eval"
+    store = RecordStore(d)
+    rng = np.random.default_rng(0)
+    for scene in (None, "clutter-1", "illumination-2", "hard-03"):
+        for method, p in (("fullvla", 0.3), ("glovla", 0.9)):
+            for init in range(4):
+                rec = {"suite": "libero_object" if scene is None else "libero_challenge", "scene": scene,
+                       "task": "ketchup", "init_index": init, "run": 0, "method": method, "policy_id": method,
+                       "success": bool(rng.random() < p), "error": None, "policy_queries": 9,
+                       "policy_time_s": 0.05, "renders": 18, "steps": 120, "wall_s": 1.5}
+                if init == 0:
+                    frames = np.zeros((4, 32, 32, 3), np.uint8)
+                    frames[:, :, :, 2 if method == "glovla" else 0] = np.arange(4)[:, None, None] * 60
+                    rec["video"] = f"videos/{method}/{scene or 'clean'}/ketchup_00.gif"
+                    write_gif(frames, d / rec["video"])
+                store.append(rec)
+    return d
+
+
+def test_report_html_without_a_browser(tmp_path):
+    d = _records(tmp_path)
+    write_report([d], tmp_path / "rep")
+    page = (tmp_path / "rep" / "report.html").read_text()
+    assert page.count("<table>") == 4
+    assert page.count("data:image/png;base64,") == 3
+    assert page.count("data:image/gif;base64,") == 8  # 4 scenes x (FullVLA | GloVLA)
+    assert "Table II" in page and "Table III" in page
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium not installed (apt-get install chromium)")
+def test_report_opens_in_headless_chromium(tmp_path):
+    d = _records(tmp_path)
+    write_report([d], tmp_path / "rep")
+    url = (tmp_path / "rep" / "report.html").resolve().as_uri()
+    out = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+         f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", url],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) broken=(\d+)"', out.stdout)
+    assert m, "the report's load script did not run"
+    tables, images, broken = map(int, m.groups())
+    assert (tables, images, broken) == (4, 3 + 8, 0)
+    assert "FullVLA" in out.stdout and "GloVLA" in out.stdout
