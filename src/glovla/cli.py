@@ -249,7 +249,8 @@ def cmd_eval(args) -> int:
     transport = _transport_overrides(args.transport)
     jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size,
                 scenes=scenes, transport=transport)
-    records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos)
+    records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos,
+                       backend=args.backend, address=args.address)
     summary = summarize(records)
     from glovla.io import write_json_atomic
 
@@ -294,28 +295,13 @@ def _cmd_serve(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Main job on embedded defaults: a few expert demos of one task, replayed, summarized."""
-    from pathlib import Path
+    """The main job: FullVLA vs GloVLA with the shipped (or freshly trained) small policies."""
+    from glovla.mainjob import DEFAULT_SCENES, MainJobConfig, run
 
-    from glovla.expert.recording import info, replay
-    from glovla.expert.rollout import generate_demos
-
-    out = Path(args.out)
-    t0 = time.perf_counter()
-    print(f"[1/2] recording {args.num} expert demos of '{args.task}' ({args.image_size}px) into {out}/ ...")
-    path, results = generate_demos(args.task, args.num, out, image_size=args.image_size, seed=args.seed,
-                                   workers=args.workers)
-    s = info(path)
-    print(f"      {s['demos']} demos in {len(results)} attempts, lengths {s['length_min']}-{s['length_max']} "
-          f"(mean {s['length_mean']:.0f}) steps, images {s['image_size']}")
-    print("[2/2] replaying the recorded actions in the simulator ...")
-    rep = replay(path)
-    for r in rep["demos"]:
-        print(f"      {r['demo']:<8} steps={r['steps']:>4} max_state_error={r['max_state_error']:.2g} success={r['success']}")
-    print(f"summary: {s['demos']}/{len(results)} successful demos, replay "
-          f"{'reproduces every demo' if rep['all_ok'] else 'DIVERGES'}; {time.perf_counter() - t0:.0f} s; file {path}")
-    return 0 if rep["all_ok"] else 1
-
+    cfg = MainJobConfig(task=args.task, scenes=tuple(args.scenes or DEFAULT_SCENES), episodes=args.episodes,
+                        workers=args.workers, videos=args.videos, out=args.out, from_scratch=args.from_scratch,
+                        demos=args.demos, train_steps=args.train_steps, image_size=args.image_size, seed=args.seed)
+    return run(cfg)
 
 
 def cmd_rollout(args) -> int:
@@ -453,13 +439,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="glovla", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
 
-    d = sub.add_parser("demo", help="main job on embedded defaults")
+    d = sub.add_parser("demo", help="main job: FullVLA vs GloVLA, clean + challenge scenes, tables and report")
     d.add_argument("--task", default="alphabet_soup")
-    d.add_argument("--num", type=int, default=3)
-    d.add_argument("--image-size", type=int, default=128)
-    d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--workers", type=int, default=1)
+    d.add_argument("--scenes", nargs="*", help="'clean' and/or challenge scene ids (default: clean + one per type)")
+    d.add_argument("--episodes", type=int, default=3, help="init states per scene, for both methods")
+    d.add_argument("--workers", type=int, default=2)
+    d.add_argument("--videos", type=int, default=1, help="GIFs per scene and method for the report")
     d.add_argument("--out", default="runs/demo")
+    d.add_argument("--from-scratch", action="store_true", help="demos -> extraction -> training -> evaluation")
+    d.add_argument("--demos", type=int, default=10, help="expert demos (--from-scratch)")
+    d.add_argument("--train-steps", type=int, default=400, help="training steps per policy (--from-scratch)")
+    d.add_argument("--image-size", type=int, default=64, help="camera images, pixels (--from-scratch)")
+    d.add_argument("--seed", type=int, default=0)
     d.set_defaults(fn=cmd_demo)
 
     t = sub.add_parser("tasks", help="list the LIBERO-Object tasks")
@@ -503,6 +494,9 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(fn=cmd_extract)
 
     ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
+    ev.add_argument("--backend", default="local", choices=["local", "ray"],
+                    help="local spawned workers, or Ray (run it inside `unshare -n` or on your own cluster)")
+    ev.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
     ev.add_argument("--videos", type=int, default=0, metavar="K",
                     help="save an agentview GIF of the first K init states per task and scene (for the report)")
     ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 
 _EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
-           "lerobot": "lerobot"}
+           "lerobot": "lerobot", "ray": "ray"}
 
 
 def require(module: str):

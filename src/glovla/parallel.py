@@ -1,7 +1,13 @@
-"""A small spawn-based worker pool: each worker builds its own simulator once, lazily.
+"""Worker pools: local spawned processes, or a Ray cluster. Each worker builds its simulator once.
 
-EGL contexts do not survive ``fork``, so workers are spawned. Jobs and results cross the process
-boundary as JSON strings only (no pickled objects of ours); bulk data (demos) goes through files.
+EGL contexts do not survive ``fork``, so local workers are spawned; Ray starts its workers as fresh
+processes too. Jobs and results cross process (and machine) boundaries as JSON strings only - no
+pickled objects of ours; Ray ships the entry point, :func:`_call`, by module reference. Bulk data
+(demos, videos) goes through files. Results come back as they finish, in any order; callers key
+them by job, so results never depend on the number of workers.
+
+Ray binds the host's address: run it inside a private network namespace (``unshare -n`` with
+loopback up) or on a cluster you control; ``ray.init`` here never opens a dashboard.
 """
 
 from __future__ import annotations
@@ -27,13 +33,29 @@ def _call(payload: str) -> str:
     return json.dumps(fn(job))
 
 
-def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1) -> Iterator[dict]:
+BACKENDS = ("local", "ray")
+
+
+def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1, backend: str = "local",
+             address: str | None = None) -> Iterator[dict]:
     """Run ``fn(job) -> dict`` over JSON-serializable ``jobs``; yield results as they finish.
 
-    ``fn`` must be a module-level function (it is looked up by name in each worker). With
-    ``workers <= 1`` everything runs in this process, in order.
+    Args:
+        fn: a module-level function (looked up by name in each worker).
+        jobs: JSON-serializable dicts.
+        workers: local processes, or Ray tasks in flight at once. With the local backend and
+            ``workers <= 1`` everything runs in this process, in order.
+        backend: ``local`` or ``ray`` (extra ``ray``).
+        address: Ray cluster address (``ray start --head`` prints it); ``None`` starts a local one.
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; valid: {list(BACKENDS)}")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
     jobs = list(jobs)
+    if backend == "ray":
+        yield from _run_ray(fn, jobs, workers, address)
+        return
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
             yield json.loads(json.dumps(fn(job)))
@@ -44,3 +66,39 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1)
         payloads = [json.dumps([fn_path, job]) for job in jobs]
         for out in pool.imap_unordered(_call, payloads, chunksize=1):
             yield json.loads(out)
+
+
+def _run_ray(fn, jobs: list[dict], workers: int, address: str | None) -> Iterator[dict]:
+    import os
+
+    from glovla.extras import require
+
+    ray = require("ray")
+    started = False
+    if not ray.is_initialized():
+        env = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "GLOVLA_CACHE") if k in os.environ}
+        kw = {"include_dashboard": False, "log_to_driver": False, "runtime_env": {"env_vars": env}}
+        if address is None:
+            kw["num_cpus"] = workers
+        ray.init(address=address, **kw)
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(_call)
+        fn_path = f"{fn.__module__}:{fn.__name__}"
+        pending = [json.dumps([fn_path, job]) for job in jobs][::-1]
+        in_flight = []
+        while pending or in_flight:
+            while pending and len(in_flight) < workers:
+                in_flight.append(remote.remote(pending.pop()))
+            done, in_flight = ray.wait(in_flight, num_returns=1)
+            yield json.loads(ray.get(done[0]))
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def echo_job(job: dict) -> dict:
+    """A job that returns itself with the worker's pid: checks that a backend runs and spreads work."""
+    import os
+
+    return {"job": job, "pid": os.getpid()}

@@ -131,7 +131,8 @@ def video_path(job: dict) -> str:
     return f"videos/{job['method']}/{job['scene'] or 'clean'}/{job['task']}_{int(job['init_index']):02d}.gif"
 
 
-def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0) -> list[dict]:
+def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
+             backend: str = "local", address: str | None = None) -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
     ``videos``: record an agentview GIF for the first ``videos`` init states of each (task, scene);
@@ -150,7 +151,7 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
         return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
     todo = [j for j in jobs if key(j) not in done or done[key(j)].get("error")]
-    for rec in tqdm(run_jobs(eval_job, todo, workers=workers), total=len(todo), desc="eval", unit="ep",
+    for rec in tqdm(run_jobs(eval_job, todo, workers=workers, backend=backend, address=address), total=len(todo), desc="eval", unit="ep",
                     disable=not progress):
         store.append(rec)
     latest = store.latest()

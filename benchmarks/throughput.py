@@ -1,0 +1,116 @@
+"""Episodes per hour: GloVLA and FullVLA against the public-example evaluation loop, one run.
+
+    python benchmarks/throughput.py [--task alphabet_soup] [--scenes clean clutter-3]
+                                    [--episodes 4] [--policies DIR]
+
+Three ways to run the same episodes (same policies, same init states, same scenes, same query
+rate: chunks of H = 10 actions, n_act = 8 executed, re-query):
+
+- ``reference``: FullVLA written the way the public LIBERO examples evaluate - a fresh
+  observation with both cameras rendered on every step, whether or not the policy is queried;
+- ``fullvla``: our runner, which renders only on the steps where the policy is queried;
+- ``glovla``: our hybrid policy (the transport controller needs no pixels at all).
+
+All three run in this process with one simulator (built before timing), so the ratios compare
+loops, not start-up. Then GloVLA runs through ``glovla.evaluation.protocol.evaluate`` with 1 and
+with 2 worker processes (each builds its own simulator: start-up included) for the speed-up.
+Prints ratios; asserts nothing about time. Policies default to the shipped small VLAs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+import numpy as np
+
+
+def reference_episode(sim, task, init_index: int, policy, scene, n_act: int = 8) -> dict:
+    """FullVLA as the public LIBERO examples loop: render both cameras every step."""
+    from glovla import constants as K
+
+    t0 = time.perf_counter()
+    obs = sim.reset(task, init_index, scene=scene)
+    policy.reset()
+    queue: list = []
+    queries = success = 0
+    r0 = sim.renders
+    while sim.t < sim.task.suite_spec.max_steps:
+        obs = sim.observe(pixels=True)  # every step, as the examples do
+        if not queue:
+            q = dict(obs)
+            q[K.PROMPT] = sim.task.instruction
+            queue = list(np.asarray(policy.infer(q)["actions"])[:n_act])
+            queries += 1
+        sim.step(queue.pop(0))
+        if sim.success():
+            success = 1
+            break
+    return {"success": bool(success), "steps": sim.t, "queries": queries, "renders": sim.renders - r0,
+            "wall_s": time.perf_counter() - t0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--task", default="alphabet_soup")
+    ap.add_argument("--scenes", nargs="+", default=["clean", "clutter-3"])
+    ap.add_argument("--episodes", type=int, default=4, help="init states per scene")
+    ap.add_argument("--policies", default=None, help="dir with full/, grasp/, place/ (default: shipped)")
+    ap.add_argument("--skip-workers", action="store_true", help="skip the 1-vs-2-worker part")
+    args = ap.parse_args()
+
+    from pathlib import Path
+
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.evaluation.protocol import evaluate, plan
+    from glovla.mainjob import shipped_policies
+    from glovla.policies.vla.checkpoint import read_config
+    from glovla.policies.vla.policy import SmallVLAPolicy
+    from glovla.sim import LiberoSim, SimConfig
+
+    ck = Path(args.policies) if args.policies else shipped_policies()
+    size = int(read_config(ck / "full")["model"]["image_size"])
+    full, grasp, place = (SmallVLAPolicy(ck / r) for r in ("full", "grasp", "place"))
+    scenes = [None if s == "clean" else s for s in args.scenes]
+    sim = LiberoSim(SimConfig(image_size=size))
+    rows = {"reference": [], "fullvla": [], "glovla": []}
+    for scene in scenes:
+        sim.reset(args.task, 0, scene=scene)  # build outside the timings
+        for i in range(args.episodes):
+            rows["reference"].append(reference_episode(sim, args.task, i, full, scene))
+            for method, pol in (("fullvla", {"full": full}), ("glovla", {"grasp": grasp, "place": place})):
+                r = run_episode(sim, args.task, i, pol, EpisodeConfig(method=method), seed=i, scene=scene)
+                rows[method].append({"success": r["success"], "steps": r["steps"], "queries": r["policy_queries"],
+                                     "renders": r["renders"], "wall_s": r["wall_s"]})
+    n = len(scenes) * args.episodes
+    print(f"task={args.task} scenes={args.scenes} {args.episodes} init states each ({n} episodes per loop), "
+          f"{size}px, policies {ck}")
+    print(f"{'loop':<10} {'success':>8} {'steps/ep':>9} {'queries/ep':>11} {'renders/ep':>11} {'s/ep':>7} "
+          f"{'episodes/h':>11} {'x reference':>12}")
+    ref_rate = None
+    for name, rs in rows.items():
+        wall = float(np.mean([r["wall_s"] for r in rs]))
+        rate = 3600.0 / wall
+        ref_rate = ref_rate or rate
+        print(f"{name:<10} {100 * np.mean([r['success'] for r in rs]):>7.0f}% "
+              f"{np.mean([r['steps'] for r in rs]):>9.1f} {np.mean([r['queries'] for r in rs]):>11.1f} "
+              f"{np.mean([r['renders'] for r in rs]):>11.1f} {wall:>7.2f} {rate:>11.0f} {rate / ref_rate:>12.2f}")
+    sim.close()
+    if args.skip_workers:
+        return
+    jobs = plan([args.task], 1, args.episodes, "glovla", f"ckpt:{ck}", 0, size, scenes=scenes)
+    times = {}
+    for w in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            evaluate(jobs, d, workers=w, progress=False)
+            times[w] = time.perf_counter() - t0
+    print(f"GloVLA through evaluate(): {len(jobs)} episodes, 1 worker {times[1]:.1f} s "
+          f"({3600 * len(jobs) / times[1]:.0f} episodes/h), 2 workers {times[2]:.1f} s "
+          f"({3600 * len(jobs) / times[2]:.0f} episodes/h): speed-up {times[1] / times[2]:.2f}x "
+          f"(start-up and scene builds included)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,157 @@
+"""The main job (``glovla demo``, the README's first command): FullVLA vs GloVLA end to end.
+
+By default it evaluates the small policies shipped in ``glovla/assets/policies/alphabet_soup``
+(trained by ``glovla train`` on 50 scripted demos at 64 px; the README has the commands) on one
+task, in the clean scene and one LIBERO-Challenge scene of each perturbation type, with both
+methods on the same init states, then writes the tables and the HTML report. ``--from-scratch``
+first makes its own: expert demos -> clip extraction -> training of the three policies, with a
+small budget, so the whole pipeline runs in minutes (its policies are weaker than the shipped ones).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+#: Scenes of the default run: clean plus one scene of each perturbation type (severity 3).
+DEFAULT_SCENES = ("clean", "clutter-3", "distraction-3", "illumination-3", "visual-shift-3", "obstruction-3")
+
+
+def shipped_policies() -> Path:
+    """Directory holding the shipped ``full``, ``grasp`` and ``place`` checkpoints."""
+    return Path(str(resources.files("glovla") / "assets" / "policies" / "alphabet_soup"))
+
+
+@dataclass(frozen=True)
+class MainJobConfig:
+    """Settings of the main job.
+
+    Attributes:
+        task: the LIBERO-Object task (the shipped policies are trained on alphabet soup).
+        scenes: ``clean`` and/or challenge scene ids.
+        episodes: init states per scene (0 .. episodes - 1), the same for both methods.
+        workers: evaluation worker processes.
+        videos: episodes per scene recorded as GIFs for the report.
+        out: output directory (records are resumed if it already holds some).
+        from_scratch: make demos, clips and policies first instead of using the shipped ones.
+        demos: expert demos for ``from_scratch``.
+        train_steps: training steps per policy for ``from_scratch``.
+        image_size: camera image side for ``from_scratch`` demos and policies, pixels.
+        seed: base seed of demos, training and episodes.
+    """
+
+    task: str = "alphabet_soup"
+    scenes: tuple[str, ...] = DEFAULT_SCENES
+    episodes: int = 3
+    workers: int = 2
+    videos: int = 1
+    out: str = "runs/demo"
+    from_scratch: bool = False
+    demos: int = 10
+    train_steps: int = 400
+    image_size: int = 64
+    seed: int = 0
+
+    def __post_init__(self):
+        if not 1 <= self.episodes <= 50:
+            raise ValueError(f"episodes must be in [1, 50], got {self.episodes}")
+        if self.from_scratch and self.demos < 2:
+            raise ValueError(f"--demos must be >= 2 for --from-scratch, got {self.demos}")
+
+
+def train_job(job: dict) -> dict:
+    """Worker entry point: train one policy (1 torch thread, so two can share 2 cores)."""
+    from glovla.policies.vla.train import TrainConfig, train
+
+    cfg = TrainConfig(steps=job["steps"], seed=job["seed"], threads=1, ckpt_every=max(1, job["steps"]))
+    s = train(job["data"], job["out"], cfg, progress=False)
+    return {"role": job["role"], "out": s["out"], "final_loss": s["final_loss"], "s_per_step": s["s_per_step"]}
+
+
+def _say(msg: str) -> None:
+    print(msg, flush=True)
+
+
+def make_policies_from_scratch(cfg: MainJobConfig, out: Path) -> Path:
+    """Demos -> extraction -> three trained policies under ``out/ckpt``; returns that directory."""
+    from glovla.expert.recording import info
+    from glovla.expert.rollout import generate_demos
+    from glovla.extraction.dataset import extract
+    from glovla.parallel import run_jobs
+
+    _say(f"[1/4] recording {cfg.demos} expert demos of '{cfg.task}' at {cfg.image_size} px ...")
+    demo_file, results = generate_demos(cfg.task, cfg.demos, out / "demos", image_size=cfg.image_size,
+                                        seed=cfg.seed, workers=cfg.workers)
+    s = info(demo_file)
+    _say(f"      {s['demos']} demos in {len(results)} attempts -> {demo_file}")
+    _say("[2/4] extracting grasp and place clips (Sec. III-B) ...")
+    m = extract([demo_file], out / "clips", progress=False)
+    _say(f"      {m['summary']['retained']}/{m['summary']['demos']} demos retained -> {out / 'clips'}")
+    ckpt = out / "ckpt"
+    data = {"full": [str(demo_file)], "grasp": [str(out / "clips" / "grasp_clips.hdf5")],
+            "place": [str(out / "clips" / "place_clips.hdf5")]}
+    _say(f"[3/4] training FullVLA, grasp and place policies, {cfg.train_steps} steps each (same recipe) ...")
+    jobs = [{"role": r, "data": d, "out": str(ckpt / r), "steps": cfg.train_steps, "seed": cfg.seed}
+            for r, d in data.items()]
+    for r in run_jobs(train_job, jobs, workers=min(2, cfg.workers)):
+        _say(f"      {r['role']:<5} final loss {r['final_loss']:.4f} ({r['s_per_step']:.2f} s/step) -> {r['out']}")
+    return ckpt
+
+
+def run(cfg: MainJobConfig) -> int:
+    """Run the main job; prints progress, the results table and the report's path."""
+    from glovla.challenge import get_scene
+    from glovla.evaluation.protocol import evaluate, plan
+    from glovla.evaluation.tables import to_markdown, write_report
+    from glovla.sim import get_task
+
+    t0 = time.perf_counter()
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    task = get_task(cfg.task)
+    scenes = [None if s == "clean" else get_scene(s).id for s in cfg.scenes]
+    if cfg.from_scratch:
+        ckpt = make_policies_from_scratch(cfg, out)
+    else:
+        ckpt = shipped_policies()
+        if not (ckpt / "full" / "model.safetensors").is_file():
+            raise FileNotFoundError(f"shipped policies missing under {ckpt}; reinstall glovla or use --from-scratch")
+        _say(f"[1/2] using the shipped small policies in {ckpt}")
+    from glovla.policies.vla.checkpoint import read_config
+
+    size = int(read_config(ckpt / "full")["model"]["image_size"])
+    step = "[4/4]" if cfg.from_scratch else "[2/2]"
+    n = len(scenes) * cfg.episodes * 2
+    _say(f"{step} evaluating FullVLA and GloVLA on '{task.short_name}': {len(scenes)} scenes x "
+         f"{cfg.episodes} init states x 2 methods = {n} episodes, {cfg.workers} workers ...")
+    specs = {"fullvla": f"ckpt:{ckpt / 'full'}", "glovla": f"ckpt:{ckpt}"}
+    jobs = []
+    for method, spec in specs.items():
+        jobs += plan([task], 1, cfg.episodes, method, spec, cfg.seed, size, scenes=scenes)
+    order = {s: i for i, s in enumerate(scenes)}
+    jobs.sort(key=lambda j: (order[j["scene"]], j["init_index"], j["method"]))  # one build per scene
+    eval_dir = out / "eval"
+    records = evaluate(jobs, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos)
+    report = out / "report"
+    tables = write_report([eval_dir], report)
+
+    _say("")
+    _say(f"{'scene':<16} {'FullVLA':>9} {'GloVLA':>9} {'queries/ep F':>13} {'queries/ep G':>13}")
+    for s in scenes:
+        row = []
+        for method in ("fullvla", "glovla"):
+            rs = [r for r in records if r["scene"] == s and r["method"] == method and not r.get("error")]
+            row.append((sum(r["success"] for r in rs), len(rs),
+                        sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
+        (fs, fn, fq), (gs, gn, gq) = row
+        _say(f"{s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
+    errors = [r for r in records if r.get("error")]
+    if errors:
+        _say(f"{len(errors)} episodes ended in an error (rerun the command to retry them): {errors[0]['error']}")
+    _say("")
+    _say(to_markdown(tables["cost"]))
+    _say(f"done in {time.perf_counter() - t0:.0f} s. records: {eval_dir / 'records.jsonl'}")
+    _say(f"report: {report / 'report.html'}")
+    return 0 if not errors else 1

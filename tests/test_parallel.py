@@ -1,0 +1,86 @@
+"""Worker backends: local spawn and Ray (inside a private network namespace, loopback only)."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from glovla.parallel import echo_job, run_jobs
+
+
+def test_local_backend_runs_every_job_once():
+    jobs = [{"i": i} for i in range(5)]
+    out = list(run_jobs(echo_job, jobs, workers=2))
+    assert sorted(r["job"]["i"] for r in out) == list(range(5))
+    assert all(r["pid"] != os.getpid() for r in out)  # spawned workers
+    assert [r["job"]["i"] for r in run_jobs(echo_job, jobs, workers=1)] == list(range(5))  # in process, in order
+
+
+def test_bad_backend_and_workers():
+    with pytest.raises(ValueError, match="unknown backend 'dask'"):
+        list(run_jobs(echo_job, [{}], backend="dask"))
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        list(run_jobs(echo_job, [{}], workers=0))
+
+
+def _netns_available() -> bool:
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        return False
+    r = subprocess.run(["unshare", "-n", "true"], capture_output=True)
+    return r.returncode == 0
+
+
+needs_ray_netns = pytest.mark.skipif(
+    not _netns_available() or __import__("importlib").util.find_spec("ray") is None,
+    reason="needs `unshare -n` (root) and the ray extra",
+)
+
+
+def in_private_netns(code: str, timeout: int = 300) -> subprocess.CompletedProcess:
+    """Run Python ``code`` in a new network namespace with only loopback up (no route out)."""
+    script = "ip link set lo up && exec \"$0\" -c \"$1\""
+    return subprocess.run(["unshare", "-n", "sh", "-c", script, sys.executable, code],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@needs_ray_netns
+def test_ray_backend_in_a_private_network_namespace():
+    code = (
+        "import json, subprocess\n"
+        "from glovla.parallel import echo_job, run_jobs\n"
+        "out = list(run_jobs(echo_job, [{'i': i} for i in range(6)], workers=2, backend='ray'))\n"
+        "ip = subprocess.run(['ip', '-o', '-4', 'addr', 'show'], capture_output=True, text=True).stdout\n"
+        "addrs = sorted({w.split('/')[0] for line in ip.splitlines() for w in line.split()[3:4]})\n"
+        "print('RESULT', json.dumps({'ids': sorted(r['job']['i'] for r in out), "
+        "'pids': len({r['pid'] for r in out}), 'addrs': addrs}))\n"
+    )
+    r = in_private_netns(code)
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = json.loads(r.stdout.split("RESULT", 1)[1])
+    assert res["ids"] == list(range(6))
+    assert res["pids"] >= 1
+    assert res["addrs"] == ["127.0.0.1"]  # the only address Ray could bind
+
+
+@needs_ray_netns
+@pytest.mark.sim
+def test_ray_eval_records_equal_local_records(tmp_path):
+    from glovla.cli import main
+
+    args = ["eval", "--method", "glovla", "--policy", "oracle", "--tasks", "butter", "--runs", "1",
+            "--episodes", "2", "--json"]
+    assert main(args + ["--out", str(tmp_path / "local")]) == 0
+    code = ("import sys\nfrom glovla.cli import main\n"
+            f"sys.exit(main({args + ['--out', str(tmp_path / 'ray'), '--backend', 'ray', '--workers', '2']!r}))\n")
+    r = in_private_netns(code, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+
+    def load(d):
+        rows = [json.loads(x) for x in (tmp_path / d / "records.jsonl").read_text().splitlines()]
+        keep = ("init_index", "success", "steps", "steps_per_mode", "mode_timeline", "policy_queries", "error")
+        return sorted(({k: r[k] for k in keep} for r in rows), key=lambda r: r["init_index"])
+
+    assert load("local") == load("ray")
