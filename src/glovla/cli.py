@@ -229,13 +229,7 @@ def _scenes_arg(suite: str, values) -> list:
         if values:
             raise ValueError("--scenes needs --suite libero_challenge")
         return [None]
-    from glovla.challenge import CLEAN, select
-
-    keys = [v for v in (values or []) if v != CLEAN]
-    out = [None] if values and CLEAN in values else []
-    if keys or not values:
-        out += [s.id for s in select(keys)]
-    return out
+    return _challenge_scenes(values)
 
 
 def cmd_eval(args) -> int:

@@ -112,3 +112,22 @@ def test_assets_tables_are_consistent():
     groceries = {t.short_name for t in TASKS}
     assert not (set(assets.CLUTTER) & groceries)
     assert all(0 < h < 0.15 for h in assets.OBSTACLES.values())
+
+
+def test_radial_footprint_packs_a_mug_tighter_than_its_circle():
+    from glovla.challenge.scene import _Footprint, _gap_between, radial_profile
+
+    # a disc of radius 0.04 plus a handle reaching 0.07 along +x
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    disc = 0.04 * np.c_[np.cos(t), np.sin(t)]
+    handle = np.c_[np.linspace(0.04, 0.07, 10), np.zeros(10)]
+    prof = radial_profile(np.r_[disc, handle], np.zeros(2))
+    assert prof.max() == pytest.approx(0.07, abs=1e-3)
+    assert prof[36] == pytest.approx(0.04, abs=1e-3)  # toward -x: the disc only
+    mug = _Footprint(np.zeros(2), 0.07, prof, yaw=0.0)
+    bottle = _Footprint(np.array([-0.07, 0.0]), 0.02)
+    assert _gap_between(mug, bottle) == pytest.approx(0.01, abs=1e-3)  # fits on the disc side
+    turned = _Footprint(np.zeros(2), 0.07, prof, yaw=math.pi)  # handle now toward the bottle
+    assert _gap_between(turned, bottle) < 0
+    circle = _Footprint(np.zeros(2), 0.07)
+    assert _gap_between(circle, bottle) < 0

@@ -1,4 +1,8 @@
-"""A `glovla eval` killed with SIGKILL midway and resumed ends with the records of an uninterrupted run."""
+"""A `glovla eval` killed with SIGKILL midway and resumed ends with the records of an uninterrupted run.
+
+CI runs a small setting (1 task x clean + 1 challenge scene x 3 episodes). The issue's full check
+(2 tasks x 3 scenes x 10 episodes, 2 workers) runs with ``GLOVLA_KILL_CHECK=full``.
+"""
 
 import json
 import os
@@ -14,15 +18,23 @@ pytestmark = pytest.mark.sim
 TIMING = ("wall_s", "policy_time_s")
 
 
+FULL = os.environ.get("GLOVLA_KILL_CHECK") == "full"
+TASKS = ["tomato_sauce", "butter"] if FULL else ["tomato_sauce"]
+SCENES = ["clean", "clutter-2", "illumination-3"] if FULL else ["clean", "illumination-3"]
+EPISODES = 10 if FULL else 3
+TOTAL = len(TASKS) * len(SCENES) * EPISODES
+
+
 def _cmd(out):
-    return [sys.executable, "-m", "glovla.cli", "eval", "--method", "glovla", "--policy", "oracle",
-            "--tasks", "tomato_sauce", "--runs", "1", "--episodes", "4", "--image-size", "32",
-            "--workers", "2", "--json", "--out", str(out)]
+    return [sys.executable, "-m", "glovla.cli", "eval", "--suite", "libero_challenge", "--scenes", *SCENES,
+            "--method", "glovla", "--policy", "oracle", "--tasks", *TASKS, "--runs", "1",
+            "--episodes", str(EPISODES), "--image-size", "32", "--workers", "2", "--json", "--out", str(out)]
 
 
 def _records(out):
     rows = [json.loads(line) for line in (out / "records.jsonl").read_text().splitlines()]
-    return {r["init_index"]: {k: v for k, v in r.items() if k not in TIMING} for r in rows}
+    return {(r["task"], r["scene"], r["init_index"]): {k: v for k, v in r.items() if k not in TIMING}
+            for r in rows}
 
 
 def test_sigkill_midway_then_resume_equals_an_uninterrupted_run(tmp_path):
@@ -33,7 +45,7 @@ def test_sigkill_midway_then_resume_equals_an_uninterrupted_run(tmp_path):
     deadline = time.time() + 240
     while time.time() < deadline:  # wait for the first finished episode, then kill everything
         f = killed / "records.jsonl"
-        if f.is_file() and f.read_text().count("\n") >= 1:
+        if f.is_file() and f.read_text().count("\n") >= (TOTAL // 3 if FULL else 1):
             break
         if p.poll() is not None:
             break
@@ -41,12 +53,14 @@ def test_sigkill_midway_then_resume_equals_an_uninterrupted_run(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait(timeout=30)
     n_before = (killed / "records.jsonl").read_text().count("\n")
-    assert 1 <= n_before < 4, "the kill should land midway"
+    assert 1 <= n_before < TOTAL, "the kill should land midway"
     subprocess.run(_cmd(killed), env=env, check=True, capture_output=True, timeout=600)
     full = tmp_path / "full"
     subprocess.run(_cmd(full), env=env, check=True, capture_output=True, timeout=600)
     a, b = _records(killed), _records(full)
-    assert sorted(a) == [0, 1, 2, 3]
+    assert len(a) == TOTAL and sorted(a, key=str) == sorted(b, key=str)
     lines = (killed / "records.jsonl").read_text().splitlines()
-    assert len(lines) == 4, "no episode recorded twice"
+    assert len(lines) == TOTAL, "no episode recorded twice"
+    assert all(r["error"] is None for r in a.values())
     assert a == b
+    print(f"killed after {n_before}/{TOTAL} records; resumed records equal the uninterrupted run's")

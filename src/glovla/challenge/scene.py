@@ -32,8 +32,9 @@ from glovla.challenge import assets
 from glovla.challenge.perturbations import SceneSpec
 from glovla.sim.tasks import TaskSpec
 
-#: Placement rules, one table. Distances are gaps between footprint circles (a footprint is the
-#: circle around an object's collision box in the floor plane), m.
+#: Placement rules, one table. Distances are gaps between footprints in the floor plane, m: the
+#: task's own objects are circles around their collision meshes; added objects are radial
+#: profiles (:func:`radial_profile`), turned with the object.
 PLACEMENT = MappingProxyType({
     "workspace_x": (-0.40, 0.32),  #: where added objects may stand, world x range, m
     "workspace_y": (-0.42, 0.42),  #: world y range, m
@@ -42,7 +43,7 @@ PLACEMENT = MappingProxyType({
     "gap_basket": 0.05,  #: to the basket (so nothing stands on it or over its opening)
     #: to the target, per role: an obstacle stands in the corridor, not where the open fingers
     #: descend (a tall one beside the target blocks the grasp); look-alikes stand close
-    "gap_target": {"clutter": 0.06, "obstacle": 0.06, "distractor": 0.03},
+    "gap_target": {"clutter": 0.06, "obstacle": 0.06, "distractor": 0.05},
     "corridor_clearance": 0.04,  #: clutter to the start->target and target->basket paths
     "gap_obstacle": 0.005,  #: obstacles to the task's other objects (they stand in a crowded path)
     #: where obstacles stand: (from, to) as fractions of the start->target path and the largest
@@ -213,10 +214,47 @@ def footprint_of(points_xy: np.ndarray) -> tuple[np.ndarray, float]:
     return c, float(np.linalg.norm(points_xy - c, axis=1).max())
 
 
+_BINS = 72  # radial footprint resolution: 5 deg
+_SMOOTH_BINS = 6  # an extent is the largest within +-30 deg of the direction asked
+
+
+def radial_profile(points_xy: np.ndarray, center: np.ndarray) -> np.ndarray:
+    """Extent of a footprint from ``center`` per direction, (72,) m, smoothed over +-30 deg.
+
+    A mug is a disc plus a handle on one side: its circle is the handle's, but in most directions
+    it ends at the disc. Checking the extent toward each neighbour packs such objects much tighter
+    than circles, still conservatively (the +-30 deg window covers parts that stick out obliquely).
+    """
+    d = points_xy - center
+    ang = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
+    idx = np.minimum((ang / (2 * np.pi) * _BINS).astype(int), _BINS - 1)
+    r = np.zeros(_BINS)
+    np.maximum.at(r, idx, np.linalg.norm(d, axis=1))
+    k = np.arange(-_SMOOTH_BINS, _SMOOTH_BINS + 1)
+    return np.array([r[(i + k) % _BINS].max() for i in range(_BINS)])
+
+
 @dataclass
 class _Footprint:
+    """A circle (``radial`` None) or a radial profile turned by ``yaw`` about ``center``."""
+
     center: np.ndarray  # (2,) m
-    radius: float  # m
+    radius: float  # largest extent, m
+    radial: np.ndarray | None = None  # (72,) extents at yaw 0, m
+    yaw: float = 0.0  # rad
+
+    def extent(self, direction: np.ndarray) -> float:
+        """How far the footprint reaches from its centre toward ``direction`` (a 2-vector), m."""
+        if self.radial is None:
+            return self.radius
+        a = math.atan2(direction[1], direction[0]) - self.yaw
+        return float(self.radial[int(np.mod(a, 2 * math.pi) / (2 * math.pi) * _BINS) % _BINS])
+
+
+def _gap_between(a: _Footprint, b: _Footprint) -> float:
+    """Free distance between two footprints along the line of their centres, m (< 0: overlap)."""
+    d = b.center - a.center
+    return float(np.linalg.norm(d)) - a.extent(d) - b.extent(-d)
 
 
 @dataclass
@@ -230,6 +268,7 @@ class _Bound:
     quat0: np.ndarray  # resting orientation (w, x, y, z)
     offset_xy: np.ndarray  # footprint centre minus body origin at rest (yaw 0), m
     radius: float  # footprint radius, m
+    radial: np.ndarray  # (72,) footprint extents at yaw 0, m (see radial_profile)
 
 
 class ChallengeScene:
@@ -274,14 +313,17 @@ class ChallengeScene:
                 raise SceneBuildError(f"added object {obj.name} has no free joint in the built model")
             qa, va = int(raw.jnt_qposadr[jid]), int(raw.jnt_dofadr[jid])
             body = inner_env.obj_body_id[obj.name]
-            center, radius = footprint_of(body_points_xy(raw, data, body))
+            pts = body_points_xy(raw, data, body)
+            center, radius = footprint_of(pts)
             pos = np.asarray(data.qpos[qa:qa + 3]).copy()
             quat = np.asarray(data.qpos[qa + 3:qa + 7]).copy()
-            # The sampler may have turned the object about z; measure the footprint offset at yaw 0.
+            # The sampler may have turned the object about z; measure the footprint at yaw 0.
             yaw = math.atan2(2 * (quat[0] * quat[3] + quat[1] * quat[2]), 1 - 2 * (quat[2] ** 2 + quat[3] ** 2))
             rot = np.array([[math.cos(-yaw), -math.sin(-yaw)], [math.sin(-yaw), math.cos(-yaw)]])
+            local = (pts - center) @ rot.T
             self._bound.append(_Bound(
                 obj, qa, va, float(pos[2]), _quat_mul(_quat_z(-yaw), quat), rot @ (center - pos[:2]), radius,
+                radial_profile(local, np.zeros(2)),
             ))
         # The added objects' joints come last (LIBERO adds objects in :objects order, ours after
         # the task's own), so the official state is a prefix of ours. Checked, not assumed:
@@ -337,8 +379,8 @@ class ChallengeScene:
         placed: list[_Footprint] = []
         poses: dict[str, tuple] = {}
 
-        def clear_of(c, r, fps, gap):
-            return all(np.linalg.norm(c - f.center) >= r + f.radius + gap for f in fps)
+        def clear_of(me: _Footprint, fps, gap):
+            return all(_gap_between(me, f) >= gap for f in fps)
 
         def inside(c):
             return (P["workspace_x"][0] <= c[0] <= P["workspace_x"][1]
@@ -369,10 +411,11 @@ class ChallengeScene:
                 yaw = float(rng.uniform(-math.pi, math.pi))
                 if not inside(c):
                     continue
-                if not clear_of(c, r, [target], gap_target) or not clear_of(c, r, [basket], P["gap_basket"]):
+                me = _Footprint(c, r, b.radial, yaw)
+                if not clear_of(me, [target], gap_target) or not clear_of(me, [basket], P["gap_basket"]):
                     continue
                 gap = P["gap_obstacle"] if role == "obstacle" else P["gap_objects"]
-                if not clear_of(c, r, others + placed, gap):
+                if not clear_of(me, others + placed, gap):
                     continue
                 if role == "clutter" and min(
                     _segment_distance(c, start, target.center), _segment_distance(c, target.center, basket.center)
@@ -380,7 +423,7 @@ class ChallengeScene:
                     continue
                 if role == "distractor" and _segment_distance(c, target.center, basket.center) < r + P["gap_objects"]:
                     continue
-                placed.append(_Footprint(c, r))
+                placed.append(me)
                 poses[b.obj.name] = (float(c[0]), float(c[1]), yaw)
                 break
             else:
