@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from glovla.parallel import echo_job, run_jobs
+from glovla.parallel import crash_job, echo_job, run_jobs
 
 
 def test_local_backend_runs_every_job_once():
@@ -17,6 +17,11 @@ def test_local_backend_runs_every_job_once():
     assert sorted(r["job"]["i"] for r in out) == list(range(5))
     assert all(r["pid"] != os.getpid() for r in out)  # spawned workers
     assert [r["job"]["i"] for r in run_jobs(echo_job, jobs, workers=1)] == list(range(5))  # in process, in order
+
+
+def test_a_dead_worker_is_an_error_not_a_hang():
+    with pytest.raises(RuntimeError, match="a worker process died"):
+        list(run_jobs(crash_job, [{"i": i} for i in range(3)], workers=2))
 
 
 def test_bad_backend_and_workers():
@@ -50,7 +55,7 @@ def in_private_netns(code: str, timeout: int = 300) -> subprocess.CompletedProce
 def test_ray_backend_in_a_private_network_namespace():
     code = (
         "import json, subprocess\n"
-        "from glovla.parallel import echo_job, run_jobs\n"
+        "from glovla.parallel import crash_job, echo_job, run_jobs\n"
         "out = list(run_jobs(echo_job, [{'i': i} for i in range(6)], workers=2, backend='ray'))\n"
         "ip = subprocess.run(['ip', '-o', '-4', 'addr', 'show'], capture_output=True, text=True).stdout\n"
         "addrs = sorted({w.split('/')[0] for line in ip.splitlines() for w in line.split()[3:4]})\n"

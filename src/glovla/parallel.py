@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterable, Iterator
 
 _WORKER_STATE: dict = {}
@@ -62,10 +64,21 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
         return
     fn_path = f"{fn.__module__}:{fn.__name__}"
     ctx = mp.get_context("spawn")
-    with ctx.Pool(processes=min(workers, len(jobs))) as pool:
-        payloads = [json.dumps([fn_path, job]) for job in jobs]
-        for out in pool.imap_unordered(_call, payloads, chunksize=1):
-            yield json.loads(out)
+    # concurrent.futures rather than multiprocessing.Pool: a worker that dies (a segfault in a
+    # driver, the OOM killer) breaks the pool with an error instead of hanging it forever.
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
+        try:
+            for fut in as_completed(futures):
+                yield json.loads(fut.result())
+        except BrokenProcessPool as exc:
+            raise RuntimeError(
+                "a worker process died (see its output above); results finished so far were returned, "
+                "rerun the command to resume"
+            ) from exc
+        finally:
+            for fut in futures:
+                fut.cancel()
 
 
 def _run_ray(fn, jobs: list[dict], workers: int, address: str | None) -> Iterator[dict]:
@@ -102,3 +115,10 @@ def echo_job(job: dict) -> dict:
     import os
 
     return {"job": job, "pid": os.getpid()}
+
+
+def crash_job(job: dict) -> dict:
+    """A job whose worker dies at once (``os._exit``): checks that a dead worker is an error, not a hang."""
+    import os
+
+    os._exit(3)

@@ -98,3 +98,8 @@ def test_lookup_and_selection():
     ids = [s.id for s in select(["hard-01", "clutter-1"])]
     assert ids == ["clutter-1", "hard-01"]  # registry order, not argument order
     assert len(select(None)) == 50
+
+
+def test_short_names_for_captions():
+    s = get_scene("hard-06")
+    assert " ".join(p.short for p in s.perturbations) == "C5 D4 I4b V4 O3"

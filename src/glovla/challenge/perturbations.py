@@ -24,6 +24,11 @@ from typing import Any
 #: Perturbation types, in the paper's order (Fig. 3).
 TYPES = ("clutter", "distraction", "illumination", "visual_shift", "obstruction")
 
+#: One-letter names of the types, for captions: ``C3 I4d`` = clutter 3, dark illumination 4.
+ABBREVIATIONS: Mapping[str, str] = MappingProxyType(
+    {"clutter": "C", "distraction": "D", "illumination": "I", "visual_shift": "V", "obstruction": "O"}
+)
+
 #: Scene difficulties and how many perturbation types a scene of each combines (Sec. IV-A).
 DIFFICULTIES: Mapping[str, tuple[int, int]] = MappingProxyType(
     {"easy": (1, 1), "medium": (2, 3), "hard": (4, 5)}
@@ -46,11 +51,11 @@ LEVELS: Mapping[str, Mapping[int, Mapping[str, float]]] = MappingProxyType({
     },
     # Light intensity (darker or brighter), colour and direction.
     "illumination": {
-        1: {"dark_scale": 0.60, "bright_scale": 1.35, "tint": 0.10, "tilt_deg": 10.0},
-        2: {"dark_scale": 0.45, "bright_scale": 1.60, "tint": 0.18, "tilt_deg": 18.0},
-        3: {"dark_scale": 0.33, "bright_scale": 1.85, "tint": 0.26, "tilt_deg": 26.0},
-        4: {"dark_scale": 0.24, "bright_scale": 2.10, "tint": 0.34, "tilt_deg": 34.0},
-        5: {"dark_scale": 0.16, "bright_scale": 2.40, "tint": 0.42, "tilt_deg": 42.0},
+        1: {"dark_scale": 0.65, "bright_scale": 1.35, "tint": 0.10, "tilt_deg": 10.0},
+        2: {"dark_scale": 0.52, "bright_scale": 1.60, "tint": 0.18, "tilt_deg": 18.0},
+        3: {"dark_scale": 0.42, "bright_scale": 1.85, "tint": 0.26, "tilt_deg": 26.0},
+        4: {"dark_scale": 0.34, "bright_scale": 2.10, "tint": 0.34, "tilt_deg": 34.0},
+        5: {"dark_scale": 0.27, "bright_scale": 2.40, "tint": 0.42, "tilt_deg": 42.0},
     },
     # Agentview camera pose and field of view; floor and wall appearance.
     # ``retexture`` swaps the floor and wall textures for other textures of the scene (0/1).
@@ -105,6 +110,12 @@ class Perturbation:
     def params(self) -> Mapping[str, float]:
         """The concrete parameters of this severity level (from :data:`LEVELS`)."""
         return LEVELS[self.type][self.severity]
+
+    @property
+    def short(self) -> str:
+        """``C3`` for clutter 3, ``I4d`` for dark illumination 4 (captions, plot labels)."""
+        mode = self.options.get("mode", "")
+        return f"{ABBREVIATIONS[self.type]}{self.severity}{mode[:1]}"
 
     def to_dict(self) -> dict:
         d = {"type": self.type, "severity": self.severity}

@@ -75,7 +75,11 @@ def cell_job(job: dict) -> dict:
 
 def contact_sheet(task, scenes: list[str | None], out, init_index: int = 0, image_size: int = 128,
                   columns: int = 5, workers: int = 1, progress: bool = True) -> Path:
-    """All ``scenes`` (``None`` = clean) for one task and init state, in a grid of pairs."""
+    """All ``scenes`` (``None`` = clean) for one task and init state, in a grid of pairs.
+
+    Captions name each scene and its perturbations by type letter and severity: C clutter,
+    D distraction, I illumination (d dark, b bright), V visual shift, O obstruction.
+    """
     from tqdm import tqdm
 
     from glovla.challenge.registry import get_scene
@@ -83,7 +87,7 @@ def contact_sheet(task, scenes: list[str | None], out, init_index: int = 0, imag
     with tempfile.TemporaryDirectory(prefix="glovla-sheet-") as tmp:
         jobs = []
         for i, s in enumerate(scenes):
-            caption = "clean" if s is None else f"{s}: {get_scene(s).description}"
+            caption = "clean" if s is None else f"{s}: " + " ".join(p.short for p in get_scene(s).perturbations)
             jobs.append({"task": sim_task_name(task), "scene": s, "init_index": init_index,
                          "image_size": image_size, "caption": caption[:2 * image_size // 6],
                          "path": str(Path(tmp) / f"{i:03d}.npy")})
