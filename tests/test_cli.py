@@ -38,13 +38,37 @@ def test_expert_eval_json(capsys):
 
 
 @pytest.mark.sim
-def test_main_job_end_to_end(capsys, tmp_path):
-    """Smoke test: `glovla demo` records demos, replays them without divergence, summarizes."""
-    rc = main(["demo", "--num", "1", "--image-size", "32", "--out", str(tmp_path)])
+def test_main_job_with_the_shipped_policies(capsys, tmp_path):
+    """`glovla demo`: shipped policies, clean + one challenge scene, table and report at the end."""
+    rc = main(["demo", "--episodes", "1", "--scenes", "clean", "illumination-1", "--workers", "1",
+               "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out
-    assert "replay reproduces every demo" in out
-    assert (tmp_path / "alphabet_soup_demo.hdf5").is_file()
-    rc = main(["demos", "replay", str(tmp_path / "alphabet_soup_demo.hdf5"), "--json"])
-    rep = json.loads(capsys.readouterr().out)
-    assert rc == 0 and rep["all_ok"] and rep["demos"][0]["max_state_error"] == 0.0
+    assert "using the shipped small policies" in out
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith(("clean ", "illumination-1 "))}
+    assert set(rows) == {"clean", "illumination-1"}
+    assert rows["clean"][1:3] == ["1/1", "1/1"]  # the shipped policies solve clean init 0 with both methods
+    recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
+    assert len(recs) == 4 and all(r["error"] is None for r in recs)
+    assert {r["suite"] for r in recs} == {"libero_object", "libero_challenge"}
+    assert all(r["policy_queries"] < 30 for r in recs)
+    assert (tmp_path / "report" / "report.html").is_file()
+    assert f"report: {tmp_path / 'report' / 'report.html'}" in out
+
+
+@pytest.mark.sim
+def test_main_job_from_scratch_end_to_end(capsys, tmp_path):
+    """Smoke test of the whole pipeline: demos -> extraction -> training -> evaluation -> report."""
+    rc = main(["demo", "--from-scratch", "--demos", "2", "--train-steps", "3", "--image-size", "32",
+               "--episodes", "1", "--scenes", "clean", "--videos", "1", "--workers", "1", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert (tmp_path / "demos" / "alphabet_soup_demo.hdf5").is_file()
+    assert (tmp_path / "clips" / "grasp_clips.hdf5").is_file()
+    for role in ("full", "grasp", "place"):
+        assert (tmp_path / "ckpt" / role / "model.safetensors").is_file()
+    recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
+    assert sorted(r["method"] for r in recs) == ["fullvla", "glovla"]
+    assert all(r["error"] is None and (tmp_path / "eval" / r["video"]).is_file() for r in recs)
+    page = (tmp_path / "report" / "report.html").read_text()
+    assert page.count("data:image/gif;base64,") == 2  # the FullVLA | GloVLA pair

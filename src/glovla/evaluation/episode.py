@@ -85,6 +85,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     frames = []
     t0 = time.perf_counter()
     renders0 = sim.renders
+    video_renders = 0
     np.random.seed(seed % (2**32))  # for policies that sample with numpy's global generator
     ctrl = None
     try:
@@ -96,10 +97,13 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
             ctrl.advance(obs, success)
             if ctrl.done:
                 break
-            if ctrl.needs_pixels() or config.record_video:
+            if ctrl.needs_pixels():
                 obs = sim.observe(pixels=True)
                 if config.record_video:
                     frames.append(obs[K.IMAGE])
+            elif config.record_video:  # a frame for the video only: not counted as a policy render
+                frames.append(sim.render(sim.config.agentview_camera))
+                video_renders += 1
             sim.step(ctrl.act(obs))
             obs = sim.observe()
             success = sim.success()
@@ -114,7 +118,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         record["handoffs"] = [dict(h) for h in ctrl.handoffs]
     record["policy_queries"] = int(sum(p.queries for p in timed.values()))
     record["policy_time_s"] = round(sum(p.seconds for p in timed.values()), 6)
-    record["renders"] = int(sim.renders - renders0)
+    record["renders"] = int(sim.renders - renders0 - video_renders)  # those the policies needed
     record["wall_s"] = round(time.perf_counter() - t0, 4)
     if config.record_video:
         record["video"] = np.asarray(frames)

@@ -73,19 +73,25 @@ def cost_table(records: list[dict]) -> dict:
     header = ["method", "episodes", "errors", "success %", "queries / ep", "policy s / ep", "renders / ep",
               "steps / ep", "wall s / ep"]
     body = []
+    # episodes recorded as video also rendered a frame on every step: their wall time is not the
+    # method's, so they are left out of the cost averages (but counted in episodes and errors)
+    has_plain = any(not r.get("video") for r in records)
     for m in ("fullvla", "glovla"):
         rs = [r for r in records if r["method"] == m]
-        ok = [r for r in rs if not r.get("error")]
+        ok = [r for r in rs if not r.get("error") and not (has_plain and r.get("video"))]
         if not rs:
             continue
 
         def mean(k):
             return float(np.mean([r[k] for r in ok])) if ok else float("nan")
 
-        body.append([m, str(len(ok)), str(len(rs) - len(ok)), f"{100 * mean('success'):.1f}",
+        errors = sum(1 for r in rs if r.get("error"))
+        body.append([m, str(len(ok)), str(errors), f"{100 * mean('success'):.1f}",
                      f"{mean('policy_queries'):.1f}", f"{mean('policy_time_s'):.3f}", f"{mean('renders'):.1f}",
                      f"{mean('steps'):.1f}", f"{mean('wall_s'):.2f}"])
-    return {"title": "Inference cost per episode", "header": header, "rows": body}
+    title = "Inference cost per episode" + (" (episodes recorded as video left out)" if has_plain and any(
+        r.get("video") for r in records) else "")
+    return {"title": title, "header": header, "rows": body}
 
 
 # ------------------------------------------------------------------------------ LIBERO-Challenge
