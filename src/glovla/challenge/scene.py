@@ -44,13 +44,24 @@ PLACEMENT = MappingProxyType({
     #: to the target, per role: an obstacle stands in the corridor, not where the open fingers
     #: descend (a tall one beside the target blocks the grasp); look-alikes stand close
     "gap_target": {"clutter": 0.06, "obstacle": 0.06, "distractor": 0.05},
+    #: for a flat target (lower than ``flat_height``) the hand comes down to the floor, and its
+    #: palm spans about +-0.1 m: any added object taller than ``tall_height`` keeps
+    #: ``gap_target_flat`` from such a target (measured: closer ones stalled the expert's descent)
+    "flat_height": 0.04,
+    "tall_height": 0.05,
+    "gap_target_flat": 0.09,
     "corridor_clearance": 0.04,  #: clutter to the start->target and target->basket paths
     "gap_obstacle": 0.005,  #: obstacles to the task's other objects (they stand in a crowded path)
     #: where obstacles stand: (from, to) as fractions of the start->target path and the largest
     #: offset across it (m); tried in order, each for an equal share of the tries
-    "obstacle_stages": ((0.35, 0.70, 0.03), (0.25, 0.80, 0.06), (0.15, 0.90, 0.10)),
+    #: (the last stage is for short, crowded paths - a flat target close to the start: the
+    #: obstacle may then stand up to 0.25 m aside of the path or behind the gripper's start)
+    "obstacle_stages": ((0.35, 0.70, 0.03), (0.25, 0.80, 0.06), (0.15, 0.90, 0.10), (0.10, 0.95, 0.14),
+                        (-0.30, 0.95, 0.25)),
+    "stage_tries": 200,  #: tries per obstacle stage
     "near_widening": 0.10,  #: how far look-alikes may move out past ``near`` when tries fail, m
-    "tries": 600,  #: rejection-sampling tries per object before the scene is declared infeasible
+    "widening_tries": 600,  #: tries over which that widening grows to its full value
+    "tries": 1000,  #: rejection-sampling tries per object before the scene is declared infeasible
     "park_x": 1.5,  #: where LIBERO's own sampler first puts added objects (out of the scene), m
 })
 
@@ -207,6 +218,14 @@ def body_points_xy(raw, data, body_id: int) -> np.ndarray:
     return np.concatenate(pts, axis=0)
 
 
+def body_height(raw, data, body_id: int) -> float:
+    """Height of a body subtree's collision geometry (box corners), m."""
+    from glovla.sim.env import _BodyBox
+
+    lo, hi = _BodyBox(raw, body_id).bounds(data)
+    return float(hi[2] - lo[2])
+
+
 def footprint_of(points_xy: np.ndarray) -> tuple[np.ndarray, float]:
     """Centre (2,) and radius (m) of the circle around ``points_xy`` centred on their xy box."""
     lo, hi = points_xy.min(axis=0), points_xy.max(axis=0)
@@ -269,6 +288,7 @@ class _Bound:
     offset_xy: np.ndarray  # footprint centre minus body origin at rest (yaw 0), m
     radius: float  # footprint radius, m
     radial: np.ndarray  # (72,) footprint extents at yaw 0, m (see radial_profile)
+    height: float  # of the collision geometry, m
 
 
 class ChallengeScene:
@@ -323,7 +343,7 @@ class ChallengeScene:
             local = (pts - center) @ rot.T
             self._bound.append(_Bound(
                 obj, qa, va, float(pos[2]), _quat_mul(_quat_z(-yaw), quat), rot @ (center - pos[:2]), radius,
-                radial_profile(local, np.zeros(2)),
+                radial_profile(local, np.zeros(2)), body_height(raw, data, body),
             ))
         # The added objects' joints come last (LIBERO adds objects in :objects order, ours after
         # the task's own), so the official state is a prefix of ours. Checked, not assumed:
@@ -361,7 +381,8 @@ class ChallengeScene:
         crc = zlib.crc32(np.ascontiguousarray(np.asarray(state, dtype=np.float64)).tobytes())
         return np.random.default_rng([self.spec.seed, self.task.index, 1, crc])
 
-    def place(self, official_state: np.ndarray, scene_footprints: dict, eef_xy: np.ndarray) -> dict[str, tuple]:
+    def place(self, official_state: np.ndarray, scene_footprints: dict, eef_xy: np.ndarray,
+              target_height: float = 1.0) -> dict[str, tuple]:
         """Collision-free poses for the added objects: ``{name: (x, y, yaw)}`` (m, m, rad).
 
         Args:
@@ -369,6 +390,7 @@ class ChallengeScene:
             scene_footprints: ``{name: (center_xy, radius)}`` of the task's own objects at that
                 state (see :func:`footprint_of`), m.
             eef_xy: the gripper's start position in the floor plane, m.
+            target_height: height of the target's collision box, m (flat targets get more room).
         """
         P = PLACEMENT
         rng = self.pose_rng(official_state)
@@ -392,17 +414,19 @@ class ChallengeScene:
         for b in self._bound:
             r, role = b.radius, b.obj.role
             gap_target = P["gap_target"][role]
+            if target_height < P["flat_height"] and b.height > P["tall_height"]:
+                gap_target = max(gap_target, P["gap_target_flat"])
             near = (self.spec.get("distraction").params["near"] if role == "distractor" else None)
             for attempt in range(P["tries"]):
                 if role == "obstacle":
                     stages = P["obstacle_stages"]  # widened as tries fail
-                    lo_f, hi_f, lat = stages[min(attempt * len(stages) // P["tries"], len(stages) - 1)]
+                    lo_f, hi_f, lat = stages[min(attempt // P["stage_tries"], len(stages) - 1)]
                     f = rng.uniform(lo_f, hi_f)
                     c = start + f * path + rng.uniform(-lat, lat) * normal
                 elif role == "distractor":
                     # the annulus between touching and ``near``; widened as tries fail (crowded scenes)
                     d_min = target.radius + r + gap_target
-                    d_max = max(near, d_min + 0.02) + P["near_widening"] * attempt / P["tries"]
+                    d_max = max(near, d_min + 0.02) + P["near_widening"] * min(1.0, attempt / P["widening_tries"])
                     d = rng.uniform(d_min, d_max)
                     a = rng.uniform(0, 2 * math.pi)
                     c = target.center + d * np.array([math.cos(a), math.sin(a)])

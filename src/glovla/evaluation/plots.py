@@ -13,7 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from glovla.evaluation.tables import METHOD_LABEL, METHODS, _scene_rates, scene_task_rates
+from glovla.evaluation.tables import (
+    METHOD_LABEL,
+    METHODS,
+    _scene_rates,
+    scene_task_rates,
+)
 from glovla.io import atomic_path
 from glovla.sim import get_task
 

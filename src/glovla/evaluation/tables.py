@@ -82,7 +82,7 @@ def cost_table(records: list[dict]) -> dict:
         if not rs:
             continue
 
-        def mean(k):
+        def mean(k, ok=ok):
             return float(np.mean([r[k] for r in ok])) if ok else float("nan")
 
         errors = sum(1 for r in rs if r.get("error"))

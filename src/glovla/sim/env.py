@@ -335,7 +335,8 @@ class LiberoSim:
         added = {o.name for o in scene.added}
         fps = {n: footprint_of(body_points_xy(raw, data, b)) for n, b in inner.obj_body_id.items() if n not in added}
         eef = np.asarray(data.site_xpos[inner.robots[0].eef_site_id])
-        poses = scene.place(official_state, fps, eef[:2])
+        lo, hi = self.object_bounds()
+        poses = scene.place(official_state, fps, eef[:2], target_height=float(hi[2] - lo[2]))
         full = scene.expand_state(official_state)
         nq = env.env.sim.model.nq
         qpos = full[1:1 + nq]
