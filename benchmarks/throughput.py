@@ -58,21 +58,42 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=4, help="init states per scene")
     ap.add_argument("--policies", default=None, help="dir with full/, grasp/, place/ (default: shipped)")
     ap.add_argument("--skip-workers", action="store_true", help="skip the 1-vs-2-worker part")
+    ap.add_argument("--skip-loops", action="store_true", help="skip the loop comparison")
+    ap.add_argument("--worker-episodes", type=int, default=10, help="init states per scene, worker part")
     args = ap.parse_args()
 
     from pathlib import Path
 
-    from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.evaluation.protocol import evaluate, plan
     from glovla.mainjob import shipped_policies
     from glovla.policies.vla.checkpoint import read_config
     from glovla.policies.vla.policy import SmallVLAPolicy
-    from glovla.sim import LiberoSim, SimConfig
 
     ck = Path(args.policies) if args.policies else shipped_policies()
     size = int(read_config(ck / "full")["model"]["image_size"])
     full, grasp, place = (SmallVLAPolicy(ck / r) for r in ("full", "grasp", "place"))
     scenes = [None if s == "clean" else s for s in args.scenes]
+    if not args.skip_loops:
+        loops(args, scenes, size, ck, full, grasp, place)
+    if args.skip_workers:
+        return
+    jobs = plan([args.task], 1, args.worker_episodes, "glovla", f"ckpt:{ck}", 0, size, scenes=scenes)
+    times = {}
+    for w in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            evaluate(jobs, d, workers=w, progress=False)
+            times[w] = time.perf_counter() - t0
+    print(f"GloVLA through evaluate(): {len(jobs)} episodes, 1 worker {times[1]:.1f} s "
+          f"({3600 * len(jobs) / times[1]:.0f} episodes/h), 2 workers {times[2]:.1f} s "
+          f"({3600 * len(jobs) / times[2]:.0f} episodes/h): speed-up {times[1] / times[2]:.2f}x "
+          f"(start-up and scene builds included)")
+
+
+def loops(args, scenes, size, ck, full, grasp, place) -> None:
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.sim import LiberoSim, SimConfig
+
     sim = LiberoSim(SimConfig(image_size=size))
     rows = {"reference": [], "fullvla": [], "glovla": []}
     for scene in scenes:
@@ -97,20 +118,6 @@ def main() -> None:
               f"{np.mean([r['steps'] for r in rs]):>9.1f} {np.mean([r['queries'] for r in rs]):>11.1f} "
               f"{np.mean([r['renders'] for r in rs]):>11.1f} {wall:>7.2f} {rate:>11.0f} {rate / ref_rate:>12.2f}")
     sim.close()
-    if args.skip_workers:
-        return
-    jobs = plan([args.task], 1, args.episodes, "glovla", f"ckpt:{ck}", 0, size, scenes=scenes)
-    times = {}
-    for w in (1, 2):
-        with tempfile.TemporaryDirectory() as d:
-            t0 = time.perf_counter()
-            evaluate(jobs, d, workers=w, progress=False)
-            times[w] = time.perf_counter() - t0
-    print(f"GloVLA through evaluate(): {len(jobs)} episodes, 1 worker {times[1]:.1f} s "
-          f"({3600 * len(jobs) / times[1]:.0f} episodes/h), 2 workers {times[2]:.1f} s "
-          f"({3600 * len(jobs) / times[2]:.0f} episodes/h): speed-up {times[1] / times[2]:.2f}x "
-          f"(start-up and scene builds included)")
-
 
 if __name__ == "__main__":
     main()

@@ -22,6 +22,7 @@ th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: center; }
 th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
 figure { display: inline-block; margin: 0.4em; text-align: center; font-size: 0.8em; }
 .pair { display: inline-flex; gap: 4px; border: 1px solid #ddd; padding: 4px; margin: 4px; }
+.pair img { width: 192px; image-rendering: pixelated; }
 .ok { color: #2e7d32; } .fail { color: #c62828; } img.plot { max-width: 100%; }
 """
 

@@ -42,6 +42,16 @@ def _save(fig, out) -> Path:
     return out
 
 
+def _finish_bars(fig, ax, title: str, out) -> Path:
+    """Shared look of the bar charts: success axis, legend on top, light grid; then save."""
+    ax.set_ylabel("success %")
+    ax.set_ylim(0, 118)
+    ax.set_title(title)
+    ax.legend(loc="upper center", ncol=2, frameon=False)
+    ax.grid(axis="y", alpha=0.3)
+    return _save(fig, out)
+
+
 def group_stats(records: list[dict]) -> list[dict]:
     """Numbers behind Table II: ``[{group, scenes, fullvla: (mean, std), glovla: (mean, std)}]``."""
     from glovla.challenge import TYPES, get_scene
@@ -79,12 +89,7 @@ def plot_groups(records: list[dict], out) -> Path | None:
         stds = [s[m][1] for s in stats]
         ax.bar(x + (k - 0.5) * w, means, w, yerr=stds, capsize=3, color=COLORS[m], label=METHOD_LABEL[m])
     ax.set_xticks(x, [f"{s['group']}\n({s['scenes']})" for s in stats])
-    ax.set_ylabel("success %")
-    ax.set_ylim(0, 118)
-    ax.set_title("LIBERO-Challenge by group (bars: mean over scenes, whiskers: std)")
-    ax.legend(loc="upper center", ncol=2, frameon=False)
-    ax.grid(axis="y", alpha=0.3)
-    return _save(fig, out)
+    return _finish_bars(fig, ax, "LIBERO-Challenge by group (bars: mean over scenes, whiskers: std)", out)
 
 
 def heatmap_matrix(records: list[dict]) -> tuple[list[str], list[str], dict[str, np.ndarray]]:
@@ -147,9 +152,4 @@ def plot_clean(records: list[dict], out) -> Path | None:
         v = [100 * np.mean(acc[(m, t)]) if (m, t) in acc else np.nan for t in tasks]
         ax.bar(x + (k - 0.5) * w, v, w, color=COLORS[m], label=METHOD_LABEL[m])
     ax.set_xticks(x, [get_task(t).object_label for t in tasks], rotation=30, ha="right")
-    ax.set_ylabel("success %")
-    ax.set_ylim(0, 118)
-    ax.set_title("Clean LIBERO-Object")
-    ax.legend(loc="upper center", ncol=2, frameon=False)
-    ax.grid(axis="y", alpha=0.3)
-    return _save(fig, out)
+    return _finish_bars(fig, ax, "Clean LIBERO-Object", out)
