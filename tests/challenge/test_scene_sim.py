@@ -35,6 +35,28 @@ def test_task_objects_start_at_the_official_init_state(scene_sim, sim):
     assert not scene_sim.success()
 
 
+def _touching_pairs(sim) -> set[tuple[str, str]]:
+    """Pairs of objects (LIBERO names) whose collision geoms are in contact now."""
+    inner = sim.raw_env.env
+    m, d = inner.sim.model, inner.sim.data
+    roots = {b: n for n, b in inner.obj_body_id.items()}
+    parent = m.body_parentid
+
+    def owner(geom):
+        b = int(m.geom_bodyid[geom])
+        while b and b not in roots:
+            b = int(parent[b])
+        return roots.get(b)
+
+    pairs = set()
+    for i in range(d.ncon):
+        c = d.contact[i]
+        a, b = owner(c.geom1), owner(c.geom2)
+        if a and b and a != b:
+            pairs.add(tuple(sorted((a, b))))
+    return pairs
+
+
 def test_added_objects_are_clear_of_target_basket_and_each_other(scene_sim):
     for init in (0, 7, 19):
         scene_sim.reset(TASK, init, scene="hard-03")
@@ -49,10 +71,16 @@ def test_added_objects_are_clear_of_target_basket_and_each_other(scene_sim):
             for olo, ohi in ((tgt_lo, tgt_hi), (bas_lo, bas_hi)):  # no xy overlap with target or basket
                 overlap = np.minimum(hi[:2], ohi[:2]) - np.maximum(lo[:2], olo[:2])
                 assert np.any(overlap <= 0), f"{name} overlaps the target or basket at init {init}"
-        for i, a in enumerate(added):
-            for b in added[i + 1:]:
-                ov = np.minimum(boxes[a][1], boxes[b][1]) - np.maximum(boxes[a][0], boxes[b][0])
-                assert np.any(ov <= 0.0), f"{a} and {b} intersect"
+        touching = {p for p in _touching_pairs(scene_sim) if set(p) & set(added)}
+        assert not touching, f"added objects touch at init {init}: {sorted(touching)}"
+    # control: the check does see a contact when two added objects are pushed into each other
+    inner = scene_sim.raw_env.env
+    sc = scene_sim.scene
+    a, b = sc._bound[1], sc._bound[2]
+    qpos = inner.sim.data.qpos
+    qpos[a.qpos_adr:a.qpos_adr + 2] = qpos[b.qpos_adr:b.qpos_adr + 2]
+    inner.sim.forward()
+    assert tuple(sorted((a.obj.name, b.obj.name))) in _touching_pairs(scene_sim)
 
 
 def test_same_scene_and_init_give_identical_states_across_builds():
