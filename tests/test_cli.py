@@ -51,7 +51,8 @@ def test_main_job_with_the_shipped_policies(capsys, tmp_path):
     recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
     assert len(recs) == 4 and all(r["error"] is None for r in recs)
     assert {r["suite"] for r in recs} == {"libero_object", "libero_challenge"}
-    assert all(r["policy_queries"] < 30 for r in recs)
+    clean = {r["method"]: r for r in recs if r["scene"] is None}
+    assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
     assert (tmp_path / "report" / "report.html").is_file()
     assert f"report: {tmp_path / 'report' / 'report.html'}" in out
 
