@@ -8,8 +8,6 @@ each pair's environment once. Results are appended, one JSON line per episode wi
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -46,18 +44,10 @@ def _key(r: dict) -> tuple:
 
 
 def load(out_dir) -> dict[tuple, dict]:
-    path = Path(out_dir) / "feasibility.jsonl"
-    rows: dict[tuple, dict] = {}
-    if path.is_file():
-        with open(path, encoding="utf-8") as fh:
-            for line in fh:
-                if line.endswith("\n"):
-                    try:
-                        r = json.loads(line)
-                    except json.JSONDecodeError:
-                        continue
-                    rows[_key(r)] = r
-    return rows
+    """The recorded episodes of ``OUT/feasibility.jsonl`` by (scene, task, init)."""
+    from glovla.evaluation.protocol import RecordStore
+
+    return {_key(r): r for r in RecordStore(out_dir, "feasibility.jsonl").load()}
 
 
 def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int = 1, seed: int = 0,
@@ -76,15 +66,14 @@ def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int 
             if todo:
                 jobs.append({"scene": scene, "task": task.short_name, "inits": todo, "seed": seed})
     total = sum(len(j["inits"]) for j in jobs)
-    path = out_dir / "feasibility.jsonl"
-    with tqdm(total=total, desc="feasibility", unit="ep", disable=not progress) as bar, \
-            open(path, "a", encoding="utf-8") as fh:
+    from glovla.evaluation.protocol import RecordStore
+
+    store = RecordStore(out_dir, "feasibility.jsonl")
+    with tqdm(total=total, desc="feasibility", unit="ep", disable=not progress) as bar:
         for res in run_jobs(pair_job, jobs, workers=workers):
             for r in res["results"]:
-                fh.write(json.dumps(r, sort_keys=True) + "\n")
+                store.append(r)  # one fsync'ed JSON line per episode
                 done[_key(r)] = r
-            fh.flush()
-            os.fsync(fh.fileno())
             bar.update(len(res["results"]))
     return [done[(s, t.short_name, i)] for s in scenes for t in tasks for i in inits if (s, t.short_name, i) in done]
 

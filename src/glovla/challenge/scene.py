@@ -30,6 +30,7 @@ import numpy as np
 
 from glovla.challenge import assets
 from glovla.challenge.perturbations import SceneSpec
+from glovla.sim.env import _BodyBox
 from glovla.sim.tasks import TaskSpec
 
 #: Placement rules, one table. Distances are gaps between footprints in the floor plane, m: the
@@ -64,9 +65,6 @@ PLACEMENT = MappingProxyType({
     "tries": 1000,  #: rejection-sampling tries per object before the scene is declared infeasible
     "park_x": 1.5,  #: where LIBERO's own sampler first puts added objects (out of the scene), m
 })
-
-_ROLE_PREFIX = {"obstacle": "obstacle", "distractor": "distractor", "clutter": "clutter"}
-
 
 class SceneBuildError(RuntimeError):
     """A scene that cannot be built for a task or an init state (e.g. no collision-free pose)."""
@@ -183,26 +181,16 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(p - (a + s * ab)))
 
 
-def body_points_xy(raw, data, body_id: int) -> np.ndarray:
-    """Floor-plane points (N, 2) of a body subtree's collision geometry, world frame, m.
+def body_points_xy(raw, data, geoms) -> np.ndarray:
+    """Floor-plane points (N, 2) of collision ``geoms`` (one body subtree's), world frame, m.
 
     Mesh geoms contribute their vertices, other geoms the corners of their bounding boxes, so a
-    round object's footprint is its circle, not the circle around its bounding box.
+    round object's footprint is its circle, not the circle around its bounding box. ``geoms`` is
+    e.g. the ``geoms`` of the simulator's per-object bounding box (``glovla.sim.env._BodyBox``).
     """
     import mujoco
 
-    parent = np.asarray(raw.body_parentid)
-
-    def in_tree(b):
-        while True:
-            if b == body_id:
-                return True
-            if b == 0:
-                return False
-            b = int(parent[b])
-
-    geoms = [g for g in range(raw.ngeom) if in_tree(int(raw.geom_bodyid[g]))]
-    solid = [g for g in geoms if raw.geom_contype[g] or raw.geom_conaffinity[g]] or geoms
+    solid = geoms
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
     pts = []
     for g in solid:
@@ -220,8 +208,6 @@ def body_points_xy(raw, data, body_id: int) -> np.ndarray:
 
 def body_height(raw, data, body_id: int) -> float:
     """Height of a body subtree's collision geometry (box corners), m."""
-    from glovla.sim.env import _BodyBox
-
     lo, hi = _BodyBox(raw, body_id).bounds(data)
     return float(hi[2] - lo[2])
 
@@ -333,7 +319,7 @@ class ChallengeScene:
                 raise SceneBuildError(f"added object {obj.name} has no free joint in the built model")
             qa, va = int(raw.jnt_qposadr[jid]), int(raw.jnt_dofadr[jid])
             body = inner_env.obj_body_id[obj.name]
-            pts = body_points_xy(raw, data, body)
+            pts = body_points_xy(raw, data, _BodyBox(raw, body).geoms)
             center, radius = footprint_of(pts)
             pos = np.asarray(data.qpos[qa:qa + 3]).copy()
             quat = np.asarray(data.qpos[qa + 3:qa + 7]).copy()
@@ -552,11 +538,11 @@ class ChallengeScene:
             hl.ambient[:] = o["headlight"][0] * s * col
             hl.diffuse[:] = o["headlight"][1] * s * col
             hl.specular[:] = o["headlight"][2] * s
+            import mujoco
+
             q = _quat_axis_angle(light["tilt_axis"], light["tilt_rad"])
             for i in range(raw.nlight):
                 d = np.zeros(3)
-                import mujoco
-
                 mujoco.mju_rotVecQuat(d, o["light_dir"][i], q)
                 raw.light_dir[i] = d / np.linalg.norm(d)
         camera = self.look.get("camera")

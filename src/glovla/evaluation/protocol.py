@@ -36,10 +36,10 @@ def episode_key(r: dict) -> tuple:
 class RecordStore:
     """Append-only JSON-lines store; a torn last line (crash mid-write) is ignored on load."""
 
-    def __init__(self, out_dir):
+    def __init__(self, out_dir, name: str = "records.jsonl"):
         self.dir = Path(out_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
-        self.path = self.dir / "records.jsonl"
+        self.path = self.dir / name
 
     def load(self) -> list[dict]:
         if not self.path.is_file():

@@ -326,22 +326,22 @@ class LiberoSim:
 
     def _place_scene_objects(self, scene, official_state: np.ndarray) -> None:
         env = self.raw_env
-        env.set_init_state(scene.expand_state(official_state))  # task objects as official, added parked
+        full = scene.expand_state(official_state)
+        env.set_init_state(full)  # task objects as official, added objects parked
         from glovla.challenge.scene import body_points_xy, footprint_of
 
         inner = env.env
         data = inner.sim.data
         raw = inner.sim.model._model
         added = {o.name for o in scene.added}
-        fps = {n: footprint_of(body_points_xy(raw, data, b)) for n, b in inner.obj_body_id.items() if n not in added}
+        boxes = {self.task.object_name: self._object_box, self.task.basket_name: self._basket_box,
+                 **{n: b for n, b in self._other_boxes.items() if n not in added}}
+        fps = {n: footprint_of(body_points_xy(raw, data, b.geoms)) for n, b in boxes.items()}
         eef = np.asarray(data.site_xpos[inner.robots[0].eef_site_id])
         lo, hi = self.object_bounds()
         poses = scene.place(official_state, fps, eef[:2], target_height=float(hi[2] - lo[2]))
-        full = scene.expand_state(official_state)
-        nq = env.env.sim.model.nq
-        qpos = full[1:1 + nq]
-        scene.write_poses(qpos, poses)
-        full[1:1 + nq] = qpos
+        nq = inner.sim.model.nq
+        scene.write_poses(full[1:1 + nq], poses)  # a view: writes into ``full``
         env.set_init_state(full)
 
     def signals_from_states(self, task, states) -> dict[str, np.ndarray]:
