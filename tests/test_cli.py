@@ -30,6 +30,16 @@ def test_missing_demo_file_exits_2(capsys, tmp_path):
 
 
 @pytest.mark.sim
+def test_bad_expert_override_exits_2_naming_the_fields(capsys, tmp_path):
+    assert main(["demos", "generate", "--task", "butter", "--num", "1", "--out", str(tmp_path),
+                 "--expert", "grasp_depth=0.1"]) == 2
+    assert "max_grasp_depth_m" in capsys.readouterr().err
+    assert main(["demos", "generate", "--task", "butter", "--num", "1", "--out", str(tmp_path),
+                 "--expert", "max_grasp_depth_m=deep"]) == 2
+    assert "'deep' is not a valid value" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_expert_eval_json(capsys):
     assert main(["expert", "eval", "--tasks", "tomato_sauce", "--episodes", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -39,28 +49,44 @@ def test_expert_eval_json(capsys):
 
 @pytest.mark.sim
 def test_main_job_with_the_shipped_policies(capsys, tmp_path):
-    """`glovla demo`: shipped policies, clean + one challenge scene, table and report at the end."""
-    rc = main(["demo", "--episodes", "1", "--scenes", "clean", "illumination-1", "--workers", "1",
-               "--out", str(tmp_path)])
+    """`glovla demo`: shipped multi-task policies, two tasks, clean + one challenge scene, table
+    and report at the end."""
+    rc = main(["demo", "--tasks", "alphabet_soup", "butter", "--episodes", "1", "--scenes", "clean",
+               "illumination-1", "--workers", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out
-    assert "using the shipped small policies" in out
-    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith(("clean ", "illumination-1 "))}
-    assert set(rows) == {"clean", "illumination-1"}
-    assert rows["clean"][1:3] == ["1/1", "1/1"]  # the shipped policies solve clean init 0 with both methods
+    assert "using the shipped small policies 'libero_object'" in out
+    rows = {tuple(line.split()[:2]): line.split() for line in out.splitlines()
+            if line.startswith(("alphabet_soup ", "butter "))}
+    assert set(rows) == {(t, s) for t in ("alphabet_soup", "butter") for s in ("clean", "illumination-1")}
+    for t in ("alphabet_soup", "butter"):  # the shipped policies solve clean init 0 with both methods
+        assert rows[(t, "clean")][2:4] == ["1/1", "1/1"], rows[(t, "clean")]
     recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
-    assert len(recs) == 4 and all(r["error"] is None for r in recs)
+    assert len(recs) == 8 and all(r["error"] is None for r in recs)
     assert {r["suite"] for r in recs} == {"libero_object", "libero_challenge"}
-    clean = {r["method"]: r for r in recs if r["scene"] is None}
-    assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
+    assert {r["task"] for r in recs} == {"alphabet_soup", "butter"}
+    for t in ("alphabet_soup", "butter"):
+        clean = {r["method"]: r for r in recs if r["scene"] is None and r["task"] == t}
+        assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
     assert (tmp_path / "report" / "report.html").is_file()
     assert f"report: {tmp_path / 'report' / 'report.html'}" in out
+
+
+def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_path):
+    rc = main(["demo", "--policies", "alphabet_soup", "--tasks", "butter", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "not trained on butter" in err and "alphabet_soup" in err
+    assert main(["demo", "--policies", "nope", "--out", str(tmp_path)]) == 2
+    assert "valid: libero_object, alphabet_soup" in capsys.readouterr().err
+    assert main(["demo", "--tasks", "soup", "--out", str(tmp_path)]) == 2
+    assert not (tmp_path / "eval").exists()
 
 
 @pytest.mark.sim
 def test_main_job_from_scratch_end_to_end(capsys, tmp_path):
     """Smoke test of the whole pipeline: demos -> extraction -> training -> evaluation -> report."""
-    rc = main(["demo", "--from-scratch", "--demos", "2", "--train-steps", "3", "--image-size", "32",
+    rc = main(["demo", "--from-scratch", "--tasks", "alphabet_soup", "--demos", "2", "--train-steps", "3", "--image-size", "32",
                "--episodes", "1", "--scenes", "clean", "--videos", "1", "--workers", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out

@@ -16,6 +16,27 @@ def test_expert_succeeds(sim, task, init_index):
     assert result["steps"] < 280
 
 
+def test_no_stall_on_a_tall_object(sim):
+    """ketchup init 0: aimed at 45-65 % of its height, the palm landed on the bottle's top and the
+    descent slid there for its whole budget (60 steps) before a timed close. The grasp depth
+    limit stops the grip site 0.02 m below the top; the old behaviour is one override away."""
+    from glovla.expert.scripted import ExpertConfig
+
+    def descend_steps(config):
+        sim.reset("ketchup", 0)
+        ex = ScriptedExpert(sim, seed=0, config=config)
+        obs = sim.observe()
+        for _ in range(150):
+            sim.step(ex.infer(obs)["actions"][0])
+            obs = sim.observe()
+            if ex.phase == "lift":
+                break
+        return ex.phase_log.count("descend")
+
+    assert descend_steps(ExpertConfig()) < 20
+    assert descend_steps(ExpertConfig(max_grasp_depth_m=float("inf"))) >= ExpertConfig().phase_budget
+
+
 def test_same_seed_reproduces_a_demo_and_other_seeds_vary(sim):
     a, ta = run_expert_episode(sim, "butter", 0, seed=11, record=True)
     b, tb = run_expert_episode(sim, "butter", 0, seed=11, record=True)

@@ -25,6 +25,7 @@ def test_generate_writes_the_libero_layout(demo_file):
     s = info(path)
     assert s["demos"] == 2 and s["successes"] == 2 and s["task"] == "alphabet_soup"
     assert s["image_size"] == [32, 32] and s["has_centers"]
+    assert s["expert_config"]["max_grasp_depth_m"] == 0.02  # the expert's settings travel with the demos
     with h5py.File(path, "r") as f:
         data = f["data"]
         assert json.loads(data.attrs["env_args"])["env_kwargs"]["controller"] == "OSC_POSE"

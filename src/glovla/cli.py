@@ -103,8 +103,13 @@ def cmd_demos_generate(args) -> int:
     from glovla.expert.rollout import generate_demos
 
     (task,) = _tasks_arg([args.task])
+    try:
+        expert = _expert_overrides(args.expert)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     path, results = generate_demos(task, args.num, args.out, image_size=args.image_size, seed=args.seed,
-                                   workers=args.workers, progress=not args.json)
+                                   workers=args.workers, progress=not args.json, expert=expert)
     summary = info(path)
     summary["attempts"] = len(results)
     if args.json:
@@ -197,27 +202,43 @@ def _image_size_for(method: str, spec: str, given: int | None) -> int:
     return 128
 
 
-def _transport_overrides(items) -> dict:
-    """``["z_p=0.2", "rho_o=0.01,0"]`` -> TransportConfig keyword overrides (validated)."""
+def _overrides(cls, flag: str, items) -> dict:
+    """``["z_p=0.2", "rho_o=0.01,0"]`` -> keyword overrides of the frozen dataclass ``cls`` (validated)."""
     import dataclasses
 
-    from glovla.control.transport import TransportConfig
-
-    fields = {f.name: f for f in dataclasses.fields(TransportConfig)}
+    fields = {f.name: f for f in dataclasses.fields(cls)}
     out = {}
     for item in items or []:
         key, sep, val = item.partition("=")
         if not sep or key not in fields:
-            raise ValueError(f"--transport {item!r}: expected NAME=VALUE with NAME one of {sorted(fields)}")
-        default = getattr(TransportConfig(), key)
-        if isinstance(default, tuple):
-            out[key] = tuple(float(v) for v in val.split(","))
-        elif isinstance(default, int):
-            out[key] = int(val)
-        else:
-            out[key] = float(val)
-    TransportConfig(**out)  # validate now, not in the workers
+            raise ValueError(f"{flag} {item!r}: expected NAME=VALUE with NAME one of {sorted(fields)}")
+        default = getattr(cls(), key)
+        try:
+            if isinstance(default, tuple):
+                out[key] = tuple(float(v) for v in val.split(","))
+            elif isinstance(default, int):
+                out[key] = int(val)
+            else:
+                out[key] = float(val)
+        except ValueError:
+            raise ValueError(f"{flag} {item!r}: {val!r} is not a valid value for {key} "
+                             f"(default {default!r})") from None
+    cls(**out)  # validate now, not in the workers
     return out
+
+
+def _transport_overrides(items) -> dict:
+    """``--transport`` overrides of :class:`~glovla.control.transport.TransportConfig`."""
+    from glovla.control.transport import TransportConfig
+
+    return _overrides(TransportConfig, "--transport", items)
+
+
+def _expert_overrides(items) -> dict:
+    """``--expert`` overrides of :class:`~glovla.expert.scripted.ExpertConfig`."""
+    from glovla.expert.scripted import ExpertConfig
+
+    return _overrides(ExpertConfig, "--expert", items)
 
 
 def _scenes_arg(suite: str, values) -> list:
@@ -290,11 +311,17 @@ def _cmd_serve(args) -> int:
 
 def cmd_demo(args) -> int:
     """The main job: FullVLA vs GloVLA with the shipped (or freshly trained) small policies."""
-    from glovla.mainjob import DEFAULT_SCENES, MainJobConfig, run
+    from glovla.mainjob import DEFAULT_SCENES, DEFAULT_TASKS, MainJobConfig, run
 
-    cfg = MainJobConfig(task=args.task, scenes=tuple(args.scenes or DEFAULT_SCENES), episodes=args.episodes,
-                        workers=args.workers, videos=args.videos, out=args.out, from_scratch=args.from_scratch,
-                        demos=args.demos, train_steps=args.train_steps, image_size=args.image_size, seed=args.seed)
+    try:
+        cfg = MainJobConfig(tasks=tuple(args.tasks or DEFAULT_TASKS), policies=args.policies,
+                            scenes=tuple(args.scenes or DEFAULT_SCENES), episodes=args.episodes,
+                            workers=args.workers, videos=args.videos, out=args.out, from_scratch=args.from_scratch,
+                            demos=args.demos, train_steps=args.train_steps, image_size=args.image_size,
+                            seed=args.seed)
+    except (ValueError, KeyError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     return run(cfg)
 
 
@@ -434,14 +461,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="main job: FullVLA vs GloVLA, clean + challenge scenes, tables and report")
-    d.add_argument("--task", default="alphabet_soup")
+    d.add_argument("--tasks", nargs="*", help="LIBERO-Object tasks (default: alphabet_soup butter tomato_sauce)")
+    d.add_argument("--policies", default="libero_object", help="shipped policy set: libero_object | alphabet_soup")
     d.add_argument("--scenes", nargs="*", help="'clean' and/or challenge scene ids (default: clean + one per type)")
-    d.add_argument("--episodes", type=int, default=3, help="init states per scene, for both methods")
+    d.add_argument("--episodes", type=int, default=2, help="init states per task and scene, for both methods")
     d.add_argument("--workers", type=int, default=2)
     d.add_argument("--videos", type=int, default=1, help="GIFs per scene and method for the report")
     d.add_argument("--out", default="runs/demo")
     d.add_argument("--from-scratch", action="store_true", help="demos -> extraction -> training -> evaluation")
-    d.add_argument("--demos", type=int, default=10, help="expert demos (--from-scratch)")
+    d.add_argument("--demos", type=int, default=10, help="expert demos per task (--from-scratch)")
     d.add_argument("--train-steps", type=int, default=400, help="training steps per policy (--from-scratch)")
     d.add_argument("--image-size", type=int, default=64, help="camera images, pixels (--from-scratch)")
     d.add_argument("--seed", type=int, default=0)
@@ -468,6 +496,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--image-size", type=int, default=128)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--workers", type=int, default=1)
+    g.add_argument("--expert", nargs="*", metavar="NAME=VALUE",
+                   help="scripted-expert overrides, e.g. max_grasp_depth_m=inf (the expert before 2026-12-13)")
     g.add_argument("--json", action="store_true")
     g.set_defaults(fn=cmd_demos_generate)
     i = dm.add_parser("info", help="summarize a demo file")

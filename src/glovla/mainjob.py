@@ -1,11 +1,15 @@
 """The main job (``glovla demo``, the README's first command): FullVLA vs GloVLA end to end.
 
-By default it evaluates the small policies shipped in ``glovla/assets/policies/alphabet_soup``
-(trained by ``glovla train`` on 50 scripted demos at 64 px; the README has the commands) on one
-task, in the clean scene and one LIBERO-Challenge scene of each perturbation type, with both
-methods on the same init states, then writes the tables and the HTML report. ``--from-scratch``
-first makes its own: expert demos -> clip extraction -> training of the three policies, with a
-small budget, so the whole pipeline runs in minutes (its policies are weaker than the shipped ones).
+By default it evaluates the multi-task small policies shipped in
+``glovla/assets/policies/libero_object`` (one per role, trained by ``glovla train`` on 20 scripted
+demos of each of the 10 tasks at 64 px; the README has the commands) on three tasks, in the clean
+scene and one LIBERO-Challenge scene of each perturbation type, with both methods on the same init
+states, then writes the tables and the HTML report. ``--from-scratch`` first makes its own: expert
+demos -> clip extraction -> training of the three policies, with a small budget, so the whole
+pipeline runs in minutes (its policies are weaker than the shipped ones).
+
+Shipped policy sets (``--policies``): ``libero_object`` (all 10 tasks, the default) and
+``alphabet_soup`` (50 demos of that task only; stronger on it, see the README's Table I rows).
 """
 
 from __future__ import annotations
@@ -18,10 +22,22 @@ from pathlib import Path
 #: Scenes of the default run: clean plus one scene of each perturbation type (severity 3).
 DEFAULT_SCENES = ("clean", "clutter-3", "distraction-3", "illumination-3", "visual-shift-3", "obstruction-3")
 
+#: Tasks of the default run, one per object shape: a can, a flat box and a bottle.
+DEFAULT_TASKS = ("alphabet_soup", "butter", "tomato_sauce")
 
-def shipped_policies() -> Path:
-    """Directory holding the shipped ``full``, ``grasp`` and ``place`` checkpoints."""
-    return Path(str(resources.files("glovla") / "assets" / "policies" / "alphabet_soup"))
+#: Shipped policy sets: name -> the tasks they were trained on.
+SHIPPED = {
+    "libero_object": ("alphabet_soup", "cream_cheese", "salad_dressing", "bbq_sauce", "ketchup",
+                      "tomato_sauce", "butter", "milk", "chocolate_pudding", "orange_juice"),
+    "alphabet_soup": ("alphabet_soup",),
+}
+
+
+def shipped_policies(name: str = "libero_object") -> Path:
+    """Directory holding the shipped ``full``, ``grasp`` and ``place`` checkpoints of set ``name``."""
+    if name not in SHIPPED:
+        raise ValueError(f"unknown shipped policy set {name!r}; valid: {', '.join(SHIPPED)}")
+    return Path(str(resources.files("glovla") / "assets" / "policies" / name))
 
 
 @dataclass(frozen=True)
@@ -29,22 +45,24 @@ class MainJobConfig:
     """Settings of the main job.
 
     Attributes:
-        task: the LIBERO-Object task (the shipped policies are trained on alphabet soup).
+        tasks: LIBERO-Object tasks (short names), each evaluated on every scene.
+        policies: the shipped policy set (:data:`SHIPPED`); ignored with ``from_scratch``.
         scenes: ``clean`` and/or challenge scene ids.
         episodes: init states per scene (0 .. episodes - 1), the same for both methods.
         workers: evaluation worker processes.
         videos: episodes per scene recorded as GIFs for the report.
         out: output directory (records are resumed if it already holds some).
         from_scratch: make demos, clips and policies first instead of using the shipped ones.
-        demos: expert demos for ``from_scratch``.
+        demos: expert demos per task for ``from_scratch``.
         train_steps: training steps per policy for ``from_scratch``.
         image_size: camera image side for ``from_scratch`` demos and policies, pixels.
         seed: base seed of demos, training and episodes.
     """
 
-    task: str = "alphabet_soup"
+    tasks: tuple[str, ...] = DEFAULT_TASKS
+    policies: str = "libero_object"
     scenes: tuple[str, ...] = DEFAULT_SCENES
-    episodes: int = 3
+    episodes: int = 2
     workers: int = 2
     videos: int = 1
     out: str = "runs/demo"
@@ -59,6 +77,17 @@ class MainJobConfig:
             raise ValueError(f"episodes must be in [1, 50], got {self.episodes}")
         if self.from_scratch and self.demos < 2:
             raise ValueError(f"--demos must be >= 2 for --from-scratch, got {self.demos}")
+        if not self.tasks:
+            raise ValueError("at least one task is needed")
+        if not self.from_scratch:
+            if self.policies not in SHIPPED:
+                raise ValueError(f"unknown shipped policy set {self.policies!r}; valid: {', '.join(SHIPPED)}")
+            from glovla.sim import get_task
+
+            untrained = [t for t in self.tasks if get_task(t).short_name not in SHIPPED[self.policies]]
+            if untrained:
+                raise ValueError(f"the shipped '{self.policies}' policies were not trained on {', '.join(untrained)}; "
+                                 f"they know: {', '.join(SHIPPED[self.policies])}")
 
 
 def train_job(job: dict) -> dict:
@@ -81,16 +110,19 @@ def make_policies_from_scratch(cfg: MainJobConfig, out: Path) -> Path:
     from glovla.extraction.dataset import extract
     from glovla.parallel import run_jobs
 
-    _say(f"[1/4] recording {cfg.demos} expert demos of '{cfg.task}' at {cfg.image_size} px ...")
-    demo_file, results = generate_demos(cfg.task, cfg.demos, out / "demos", image_size=cfg.image_size,
-                                        seed=cfg.seed, workers=cfg.workers)
-    s = info(demo_file)
-    _say(f"      {s['demos']} demos in {len(results)} attempts -> {demo_file}")
+    demo_files = []
+    for task in cfg.tasks:
+        _say(f"[1/4] recording {cfg.demos} expert demos of '{task}' at {cfg.image_size} px ...")
+        demo_file, results = generate_demos(task, cfg.demos, out / "demos", image_size=cfg.image_size,
+                                            seed=cfg.seed, workers=cfg.workers)
+        s = info(demo_file)
+        _say(f"      {s['demos']} demos in {len(results)} attempts -> {demo_file}")
+        demo_files.append(demo_file)
     _say("[2/4] extracting grasp and place clips (Sec. III-B) ...")
-    m = extract([demo_file], out / "clips", progress=False)
+    m = extract(demo_files, out / "clips", progress=False)
     _say(f"      {m['summary']['retained']}/{m['summary']['demos']} demos retained -> {out / 'clips'}")
     ckpt = out / "ckpt"
-    data = {"full": [str(demo_file)], "grasp": [str(out / "clips" / "grasp_clips.hdf5")],
+    data = {"full": [str(f) for f in demo_files], "grasp": [str(out / "clips" / "grasp_clips.hdf5")],
             "place": [str(out / "clips" / "place_clips.hdf5")]}
     _say(f"[3/4] training FullVLA, grasp and place policies, {cfg.train_steps} steps each (same recipe) ...")
     jobs = [{"role": r, "data": d, "out": str(ckpt / r), "steps": cfg.train_steps, "seed": cfg.seed}
@@ -110,43 +142,47 @@ def run(cfg: MainJobConfig) -> int:
     t0 = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    task = get_task(cfg.task)
+    tasks = [get_task(t) for t in cfg.tasks]
     scenes = [None if s == "clean" else get_scene(s).id for s in cfg.scenes]
     if cfg.from_scratch:
         ckpt = make_policies_from_scratch(cfg, out)
     else:
-        ckpt = shipped_policies()
+        ckpt = shipped_policies(cfg.policies)
         if not (ckpt / "full" / "model.safetensors").is_file():
             raise FileNotFoundError(f"shipped policies missing under {ckpt}; reinstall glovla or use --from-scratch")
-        _say(f"[1/2] using the shipped small policies in {ckpt}")
+        _say(f"[1/2] using the shipped small policies '{cfg.policies}' in {ckpt}")
     from glovla.policies.vla.checkpoint import read_config
 
     size = int(read_config(ckpt / "full")["model"]["image_size"])
     step = "[4/4]" if cfg.from_scratch else "[2/2]"
-    n = len(scenes) * cfg.episodes * 2
-    _say(f"{step} evaluating FullVLA and GloVLA on '{task.short_name}': {len(scenes)} scenes x "
+    n = len(tasks) * len(scenes) * cfg.episodes * 2
+    _say(f"{step} evaluating FullVLA and GloVLA: {len(tasks)} tasks x {len(scenes)} scenes x "
          f"{cfg.episodes} init states x 2 methods = {n} episodes, {cfg.workers} workers ...")
     specs = {"fullvla": f"ckpt:{ckpt / 'full'}", "glovla": f"ckpt:{ckpt}"}
     jobs = []
     for method, spec in specs.items():
-        jobs += plan([task], 1, cfg.episodes, method, spec, cfg.seed, size, scenes=scenes)
+        jobs += plan(tasks, 1, cfg.episodes, method, spec, cfg.seed, size, scenes=scenes)
     order = {s: i for i, s in enumerate(scenes)}
-    jobs.sort(key=lambda j: (order[j["scene"]], j["init_index"], j["method"]))  # one build per scene
+    t_order = {t.short_name: i for i, t in enumerate(tasks)}
+    # one build per (task, scene) and worker, mostly
+    jobs.sort(key=lambda j: (t_order[j["task"]], order[j["scene"]], j["init_index"], j["method"]))
     eval_dir = out / "eval"
     records = evaluate(jobs, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos)
     report = out / "report"
     tables = write_report([eval_dir], report)
 
     _say("")
-    _say(f"{'scene':<16} {'FullVLA':>9} {'GloVLA':>9} {'queries/ep F':>13} {'queries/ep G':>13}")
-    for s in scenes:
-        row = []
-        for method in ("fullvla", "glovla"):
-            rs = [r for r in records if r["scene"] == s and r["method"] == method and not r.get("error")]
-            row.append((sum(r["success"] for r in rs), len(rs),
-                        sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
-        (fs, fn, fq), (gs, gn, gq) = row
-        _say(f"{s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
+    _say(f"{'task':<18} {'scene':<16} {'FullVLA':>9} {'GloVLA':>9} {'queries/ep F':>13} {'queries/ep G':>13}")
+    for task in tasks:
+        for s in scenes:
+            row = []
+            for method in ("fullvla", "glovla"):
+                rs = [r for r in records if r["task"] == task.short_name and r["scene"] == s
+                      and r["method"] == method and not r.get("error")]
+                row.append((sum(r["success"] for r in rs), len(rs),
+                            sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
+            (fs, fn, fq), (gs, gn, gq) = row
+            _say(f"{task.short_name:<18} {s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
     errors = [r for r in records if r.get("error")]
     if errors:
         _say(f"{len(errors)} episodes ended in an error (rerun the command to retry them): {errors[0]['error']}")

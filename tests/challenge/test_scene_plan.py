@@ -131,3 +131,27 @@ def test_radial_footprint_packs_a_mug_tighter_than_its_circle():
     assert _gap_between(turned, bottle) < 0
     circle = _Footprint(np.zeros(2), 0.07)
     assert _gap_between(circle, bottle) < 0
+
+
+def test_radial_footprint_of_a_thin_box_covers_its_faces():
+    """A box geom gives only its corners; the profile must still reach its faces (hull boundary)."""
+    from glovla.challenge.scene import _Footprint, _gap_between, convex_hull, radial_profile
+
+    corners = np.array([[sx * 0.014, sy * 0.055] for sx in (-1, 1) for sy in (-1, 1)])
+    assert len(convex_hull(np.r_[corners, corners * 0.5])) == 4  # interior points dropped
+    prof = radial_profile(corners, np.zeros(2))
+    assert prof.min() >= 0.014 - 1e-9  # across the faces: at least the half thickness
+    assert prof.max() == pytest.approx(math.hypot(0.014, 0.055), abs=1e-6)
+    book = _Footprint(np.zeros(2), float(prof.max()), prof, yaw=0.0)
+    can = _Footprint(np.array([0.04, 0.0]), 0.03)  # 4 cm away across the book's face
+    assert _gap_between(book, can) < 0  # overlapping: the can would stand in the book
+    far = _Footprint(np.array([0.04 + 0.06, 0.0]), 0.03)
+    assert _gap_between(book, far) > 0
+
+
+def test_radial_profile_falls_back_to_the_circle_outside_the_hull():
+    from glovla.challenge.scene import radial_profile
+
+    pts = np.array([[0.1, 0.0], [0.2, 0.0], [0.15, 0.05]])
+    prof = radial_profile(pts, np.zeros(2))
+    np.testing.assert_allclose(prof, np.full(72, 0.2))

@@ -83,6 +83,33 @@ def test_added_objects_are_clear_of_target_basket_and_each_other(scene_sim):
     assert tuple(sorted((a.obj.name, b.obj.name))) in _touching_pairs(scene_sim)
 
 
+def test_a_thin_book_beside_a_flat_target_stands_and_nothing_is_placed_into_it(scene_sim):
+    """hard-08 x chocolate pudding: the book obstacle's footprint once came from its box's four
+    corners only, look-alikes were placed into its faces and it was thrown out of the scene (init 0)
+    or knocked over (inits 1 and 5)."""
+    from glovla.challenge.scene import added_object_penetrations
+
+    for init in (0, 1, 5):
+        scene_sim.reset("chocolate_pudding", init, scene="hard-08")
+        boxes = scene_sim.other_object_bounds()
+        book = next(b for b in scene_sim.scene._bound if b.obj.category == "black_book")
+        lo, hi = boxes[book.obj.name]
+        assert hi[2] - lo[2] == pytest.approx(book.height, abs=0.005), f"the book fell over at init {init}"
+        assert -0.45 < lo[0] < 0.45 and -0.5 < lo[1] < 0.5, f"the book left the workspace at init {init}"
+        touching = {p for p in _touching_pairs(scene_sim) if book.obj.name in p}
+        assert not touching, f"the book touches {sorted(touching)} at init {init}"
+    # control: the guard reports an added object pushed into the target
+    inner = scene_sim.raw_env.env
+    names = [o.name for o in scene_sim.scene.added]
+    assert added_object_penetrations(inner, names) == []
+    tlo, thi = scene_sim.object_bounds()
+    qpos = inner.sim.data.qpos
+    qpos[book.qpos_adr:book.qpos_adr + 2] = (tlo[:2] + thi[:2]) / 2
+    inner.sim.forward()
+    hits = added_object_penetrations(inner, names)
+    assert any(a == book.obj.name and b.startswith("chocolate_pudding") for a, b, _ in hits), hits
+
+
 def test_same_scene_and_init_give_identical_states_across_builds():
     states = []
     for _ in range(2):

@@ -223,20 +223,97 @@ _BINS = 72  # radial footprint resolution: 5 deg
 _SMOOTH_BINS = 6  # an extent is the largest within +-30 deg of the direction asked
 
 
+def convex_hull(points_xy: np.ndarray) -> np.ndarray:
+    """Vertices (K, 2) of the convex hull of ``points_xy``, counter-clockwise (monotone chain)."""
+    pts = np.unique(np.round(np.asarray(points_xy, dtype=float), 9), axis=0)
+    if len(pts) < 3:
+        return pts
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    def chain(seq):
+        out: list = []
+        for p in seq:
+            while len(out) >= 2 and cross(out[-2], out[-1], p) <= 0:
+                out.pop()
+            out.append(p)
+        return out[:-1]
+
+    return np.array(chain(pts) + chain(pts[::-1]))
+
+
+def _hull_boundary(hull: np.ndarray, step: float = 0.002) -> np.ndarray:
+    """Points every ``step`` m along the closed polygon ``hull`` (K, 2), its vertices included."""
+    out = []
+    for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        out.append(a + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b - a))
+    return np.concatenate(out, axis=0)
+
+
+def _inside_convex(hull: np.ndarray, p: np.ndarray) -> bool:
+    if len(hull) < 3:
+        return False
+    e = np.roll(hull, -1, axis=0) - hull
+    d = p - hull
+    return bool(np.all(e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0] >= -1e-12))
+
+
 def radial_profile(points_xy: np.ndarray, center: np.ndarray) -> np.ndarray:
     """Extent of a footprint from ``center`` per direction, (72,) m, smoothed over +-30 deg.
 
     A mug is a disc plus a handle on one side: its circle is the handle's, but in most directions
     it ends at the disc. Checking the extent toward each neighbour packs such objects much tighter
     than circles, still conservatively (the +-30 deg window covers parts that stick out obliquely).
+
+    The extent is measured to the boundary of the points' convex hull, sampled every 2 mm, not to
+    the points themselves: a box geom gives only its corners, and a thin book measured at its
+    four corners has no extent at all across its faces (a bug found in hard-08, where look-alikes
+    were placed into the book's faces and the book was thrown out of the scene). A ``center``
+    outside the hull (a shape no radial profile describes) gets its circle in every direction.
     """
-    d = points_xy - center
+    center = np.asarray(center, dtype=float)
+    hull = convex_hull(points_xy)
+    if not _inside_convex(hull, center):
+        radius = float(np.linalg.norm(np.asarray(points_xy) - center, axis=1).max())
+        return np.full(_BINS, radius)
+    d = _hull_boundary(hull) - center
     ang = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
     idx = np.minimum((ang / (2 * np.pi) * _BINS).astype(int), _BINS - 1)
     r = np.zeros(_BINS)
     np.maximum.at(r, idx, np.linalg.norm(d, axis=1))
     k = np.arange(-_SMOOTH_BINS, _SMOOTH_BINS + 1)
     return np.array([r[(i + k) % _BINS].max() for i in range(_BINS)])
+
+
+def added_object_penetrations(inner_env, names, depth: float = 0.002) -> list[tuple[str, str, float]]:
+    """Contacts deeper than ``depth`` m between the named (added) objects and anything but the floor.
+
+    Returns ``[(added body, other body, distance m < 0)]``. A placement that passes the footprint
+    rules but interpenetrates in the real geometry would be thrown apart by the solver at the
+    first step; :meth:`glovla.sim.LiberoSim.reset` refuses such a scene instead.
+    """
+    sim = inner_env.sim
+    raw = sim.model._model if hasattr(sim.model, "_model") else sim.model
+    data = sim.data
+    mine = {}
+    for name in names:
+        for g in _BodyBox(raw, inner_env.obj_body_id[name]).geoms:
+            mine[int(g)] = name
+    floorish = {0} | {b for b in range(raw.nbody) if "floor" in (raw.body(b).name or "") or
+                      "table" in (raw.body(b).name or "")}
+    out = []
+    for i in range(int(data.ncon)):
+        c = data.contact[i]
+        if c.dist >= -depth:
+            continue
+        g1, g2 = int(c.geom1), int(c.geom2)
+        for a, b in ((g1, g2), (g2, g1)):
+            if a in mine and int(raw.geom_bodyid[b]) not in floorish:
+                out.append((mine[a], raw.body(int(raw.geom_bodyid[b])).name, float(c.dist)))
+                break
+    return out
 
 
 @dataclass

@@ -13,12 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from glovla.evaluation.tables import (
-    METHOD_LABEL,
-    METHODS,
-    _scene_rates,
-    scene_task_rates,
-)
+from glovla.evaluation.tables import METHOD_LABEL, METHODS, group_stats, type_task_stats
 from glovla.io import atomic_path
 from glovla.sim import get_task
 
@@ -52,30 +47,6 @@ def _finish_bars(fig, ax, title: str, out) -> Path:
     return _save(fig, out)
 
 
-def group_stats(records: list[dict]) -> list[dict]:
-    """Numbers behind Table II: ``[{group, scenes, fullvla: (mean, std), glovla: (mean, std)}]``."""
-    from glovla.challenge import TYPES, get_scene
-
-    rates = scene_task_rates(records)
-    per = {m: _scene_rates(rates, m) for m in METHODS}
-    scenes = sorted({s for m in METHODS for s in per[m]})
-    spec = {s: get_scene(s) for s in scenes}
-    groups = [("all", scenes), ("easy", [s for s in scenes if spec[s].difficulty == "easy"])]
-    groups += [(t.replace("_", " "), [s for s in scenes if spec[s].difficulty == "easy" and spec[s].types == (t,)])
-               for t in TYPES]
-    groups += [(d, [s for s in scenes if spec[s].difficulty == d]) for d in ("medium", "hard")]
-    out = []
-    for name, members in groups:
-        if not members:
-            continue
-        row = {"group": name, "scenes": len(members)}
-        for m in METHODS:
-            v = [per[m][s] for s in members if s in per[m]]
-            row[m] = (float(np.mean(v)) if v else np.nan, float(np.std(v, ddof=1)) if len(v) > 1 else 0.0)
-        out.append(row)
-    return out
-
-
 def plot_groups(records: list[dict], out) -> Path | None:
     stats = group_stats(records)
     if not stats:
@@ -85,29 +56,22 @@ def plot_groups(records: list[dict], out) -> Path | None:
     w = 0.38
     fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(stats) + 2), 3.4))
     for k, m in enumerate(METHODS):
-        means = [s[m][0] for s in stats]
-        stds = [s[m][1] for s in stats]
+        means = [np.nan if s[m][0] is None else s[m][0] for s in stats]
+        stds = [0.0 if s[m][1] is None else s[m][1] for s in stats]
         ax.bar(x + (k - 0.5) * w, means, w, yerr=stds, capsize=3, color=COLORS[m], label=METHOD_LABEL[m])
-    ax.set_xticks(x, [f"{s['group']}\n({s['scenes']})" for s in stats])
+    ax.set_xticks(x, [f"{s['label']}\n({len(s['scenes'])})" for s in stats])
     return _finish_bars(fig, ax, "LIBERO-Challenge by group (bars: mean over scenes, whiskers: std)", out)
 
 
 def heatmap_matrix(records: list[dict]) -> tuple[list[str], list[str], dict[str, np.ndarray]]:
-    """Tasks, types and ``{method: (tasks, types) success %}`` over each type's easy scenes."""
-    from glovla.challenge import TYPES, all_scenes
-
-    rates = scene_task_rates(records)
-    single = {t: [s.id for s in all_scenes() if s.difficulty == "easy" and s.types == (t,)] for t in TYPES}
-    tasks = sorted({k[2] for k in rates}, key=lambda t: get_task(t).index)
-    types = [t for t in TYPES if any(k[1] in single[t] for k in rates)]
+    """Tasks, types and ``{method: (tasks, types) success %}`` (NaN: no records): Table III's means."""
+    tasks, types, cells = type_task_stats(records)
     mats = {}
     for m in METHODS:
         a = np.full((len(tasks), len(types)), np.nan)
-        for i, task in enumerate(tasks):
-            for j, t in enumerate(types):
-                v = [rates[(m, s, task)] for s in single[t] if (m, s, task) in rates]
-                if v:
-                    a[i, j] = float(np.mean(v))
+        for (mm, task, t), (mean, _std) in cells.items():
+            if mm == m:
+                a[tasks.index(task), types.index(t)] = mean
         mats[m] = a
     return tasks, types, mats
 

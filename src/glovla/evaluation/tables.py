@@ -127,62 +127,76 @@ def _diff(a, b) -> str:
     return f"{b - a:+.1f}" if a is not None and b is not None else "-"
 
 
-def table2(records: list[dict]) -> dict:
-    """Table II: per difficulty and perturbation group, FullVLA vs GloVLA (see module docstring)."""
+def group_stats(records: list[dict]) -> list[dict]:
+    """The numbers behind Table II and its bar plot, one dict per non-empty group:
+    ``{difficulty, name, label, scenes: [ids], fullvla: (mean, std), glovla: (mean, std)}``.
+
+    A scene's success is the mean over its tasks; a group's is the mean ± sample std over its
+    scenes (std ``None`` for one scene). Groups: all scenes, the easy ones, each type's easy ones,
+    medium, hard.
+    """
     from glovla.challenge import TYPES, get_scene
 
-    rates = scene_task_rates(records)
-    per_method = {m: _scene_rates(rates, m) for m in METHODS}
+    per_method = {m: _scene_rates(scene_task_rates(records), m) for m in METHODS}
     scenes = sorted({s for m in METHODS for s in per_method[m]})
     specs = {s: get_scene(s) for s in scenes}
-    groups = [("All", "All challenge scenes", scenes),
-              ("Easy", "Single perturbations", [s for s in scenes if specs[s].difficulty == "easy"])]
-    groups += [("", t.replace("_", " ").capitalize(),
+    groups = [("All", "All challenge scenes", "all", scenes),
+              ("Easy", "Single perturbations", "easy", [s for s in scenes if specs[s].difficulty == "easy"])]
+    groups += [("", t.replace("_", " ").capitalize(), t.replace("_", " "),
                 [s for s in scenes if specs[s].difficulty == "easy" and specs[s].types == (t,)]) for t in TYPES]
-    groups += [("Medium", "2-3 perturbations", [s for s in scenes if specs[s].difficulty == "medium"]),
-               ("Hard", "4-5 perturbations", [s for s in scenes if specs[s].difficulty == "hard"])]
-    body = []
-    for diff, name, members in groups:
-        if not members:
-            continue
-        cells = []
-        means = []
-        for m in METHODS:
-            mean, std = _mean_std([per_method[m][s] for s in members if s in per_method[m]])
-            cells.append(_fmt(mean, std))
-            means.append(mean)
-        body.append([diff, name, str(len(members)), *cells, _diff(*means)])
+    groups += [("Medium", "2-3 perturbations", "medium", [s for s in scenes if specs[s].difficulty == "medium"]),
+               ("Hard", "4-5 perturbations", "hard", [s for s in scenes if specs[s].difficulty == "hard"])]
+    out = []
+    for diff, name, label, members in groups:
+        if members:
+            row = {"difficulty": diff, "name": name, "label": label, "scenes": members}
+            for m in METHODS:
+                row[m] = _mean_std([per_method[m][s] for s in members if s in per_method[m]])
+            out.append(row)
+    return out
+
+
+def table2(records: list[dict]) -> dict:
+    """Table II: per difficulty and perturbation group, FullVLA vs GloVLA (see module docstring)."""
+    body = [[g["difficulty"], g["name"], str(len(g["scenes"])), *(_fmt(*g[m]) for m in METHODS),
+             _diff(*(g[m][0] for m in METHODS))] for g in group_stats(records)]
     return {"title": "Table II: LIBERO-Challenge by difficulty and perturbation group "
                      "(success %, mean ± std over scenes)",
             "header": ["difficulty", "perturbation group", "scenes", "FullVLA", "GloVLA", "Δ (points)"],
             "rows": body}
 
 
-def table3(records: list[dict]) -> dict:
-    """Table III: task x perturbation type over the easy scenes of each type (see module docstring)."""
+def type_task_stats(records: list[dict]) -> tuple[list[str], list[str], dict[tuple, tuple]]:
+    """The numbers behind Table III and its heatmaps: ``(tasks, types, {(method, task, type): (mean, std)})``,
+    each cell over that type's easy scenes (tasks in suite order; only tasks and types with records)."""
     from glovla.challenge import TYPES
 
     rates = scene_task_rates(records)
     single = {t: [s.id for s in _easy_scenes_of(t)] for t in TYPES}
     tasks = sorted({k[2] for k in rates}, key=lambda t: get_task(t).index)
     types = [t for t in TYPES if any(k[1] in single[t] for k in rates)]
+    cells = {}
+    for m in METHODS:
+        for task in tasks:
+            for t in types:
+                v = [rates[(m, s, task)] for s in single[t] if (m, s, task) in rates]
+                if v:
+                    cells[(m, task, t)] = _mean_std(v)
+    return tasks, types, cells
+
+
+def table3(records: list[dict]) -> dict:
+    """Table III: task x perturbation type over the easy scenes of each type (see module docstring)."""
+    tasks, types, cells = type_task_stats(records)
     header = ["task"] + [f"{t.replace('_', ' ')} {METHOD_LABEL[m]}" for t in types for m in METHODS]
     body = []
-    col_means: dict[tuple, list[float]] = {}
     for task in tasks:
-        row = [get_task(task).object_label.title()]
-        for t in types:
-            for m in METHODS:
-                v = [rates[(m, s, task)] for s in single[t] if (m, s, task) in rates]
-                mean, std = _mean_std(v)
-                row.append(_fmt(mean, std))
-                if mean is not None:
-                    col_means.setdefault((t, m), []).append(mean)
-        body.append(row)
+        body.append([get_task(task).object_label.title()]
+                    + [_fmt(*cells.get((m, task, t), (None, None))) for t in types for m in METHODS])
     avg = ["**Average**"]
     for t in types:
         for m in METHODS:
-            avg.append(_fmt(*_mean_std(col_means.get((t, m), []))))
+            avg.append(_fmt(*_mean_std([cells[(m, task, t)][0] for task in tasks if (m, task, t) in cells])))
     body.append(avg)
     return {"title": "Table III: LIBERO-Challenge, task x perturbation type over its 6 easy scenes "
                      "(success %, mean ± std over scenes)", "header": header, "rows": body}

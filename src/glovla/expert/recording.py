@@ -204,6 +204,8 @@ def info(path: str | Path) -> dict:
             "image_size": list(map(int, img)) if img is not None else None,
             "obs_keys": obs_keys,
             "has_centers": "object_center" in obs_keys and "basket_center" in obs_keys,
+            # the scripted expert's settings (files from glovla >= 2026-12-13; None otherwise)
+            "expert_config": (json.loads(data.attrs["expert_config"]) if "expert_config" in data.attrs else None),
         }
 
 

@@ -48,10 +48,12 @@ def run_expert_episode(
     max_steps: int | None = None,
     settle_steps: int = 5,
     scene=None,
+    config=None,
 ) -> tuple[dict, Trajectory | None]:
     """Run the expert from official init state ``init_index``; stop at success (+ settle steps).
 
-    ``scene`` is a LIBERO-Challenge scene id (``None`` = clean LIBERO-Object).
+    ``scene`` is a LIBERO-Challenge scene id (``None`` = clean LIBERO-Object); ``config`` an
+    :class:`~glovla.expert.scripted.ExpertConfig` (default: its defaults).
 
     Returns ``(result, trajectory)``; ``trajectory`` is ``None`` unless ``record``. The result holds
     ``success``, ``steps`` and the expert's sampled parameters.
@@ -60,7 +62,7 @@ def run_expert_episode(
     max_steps = max_steps or task.suite_spec.max_steps
     t0 = time.perf_counter()
     obs = sim.reset(task, init_index, scene=scene)
-    expert = ScriptedExpert(sim, seed=seed)
+    expert = ScriptedExpert(sim, seed=seed, config=config)
     traj = Trajectory() if record else None
     success, after = False, 0
     steps = 0
@@ -135,7 +137,11 @@ def demo_job(job: dict) -> dict:
     from glovla.expert.recording import file_attrs, write_demos
 
     sim = _worker_sim(job["image_size"])
-    result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True)
+    from glovla.expert.scripted import ExpertConfig
+
+    config = ExpertConfig(**job.get("expert", {}))
+    result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True,
+                                      config=config)
     result["k"] = job["k"]
     if result["success"]:
         task = get_task(job["task"])
@@ -152,12 +158,15 @@ def generate_demos(
     workers: int = 1,
     progress: bool = True,
     max_attempts_factor: float = 2.0,
+    expert: dict | None = None,
 ) -> tuple[str, list[dict]]:
     """Record ``num`` successful expert demos of ``task`` into ``out_dir/<task>_demo.hdf5``.
 
     Episode ``k`` starts from official init state ``k mod 50`` with seed ``episode_seed(seed, task, k)``;
     failed episodes are replaced by further ones (up to ``max_attempts_factor * num`` in all).
     Shards are written by the workers and merged here; the output appears atomically at the end.
+    ``expert`` holds :class:`~glovla.expert.scripted.ExpertConfig` overrides (JSON-able values);
+    the file's ``expert_config`` attribute records the full config used.
     Returns the output path and the per-episode results.
     """
     import shutil
@@ -170,9 +179,16 @@ def generate_demos(
     from glovla.expert.recording import file_attrs
     from glovla.parallel import run_jobs
 
+    import dataclasses
+    import json
+
+    from glovla.expert.scripted import ExpertConfig
+
     task = get_task(task)
     if num < 1:
         raise ValueError(f"num must be >= 1, got {num}")
+    expert = dict(expert or {})
+    expert_json = json.dumps(dataclasses.asdict(ExpertConfig(**expert)), sort_keys=True)  # validates now
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     out_path = out_dir / f"{task.short_name}_demo.hdf5"
@@ -188,7 +204,7 @@ def generate_demos(
             next_k = batch.stop
             jobs = [
                 {"task": task.short_name, "k": k, "init_index": k % n_init, "seed": episode_seed(seed, task.index, k),
-                 "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5")}
+                 "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5"), "expert": expert}
                 for k in batch
             ]
             for r in run_jobs(demo_job, jobs, workers=workers):
@@ -207,6 +223,7 @@ def generate_demos(
                 data = dst.create_group("data")
                 for key, val in file_attrs(task, image_size).items():
                     data.attrs[key] = val
+                data.attrs["expert_config"] = expert_json
                 total = 0
                 for i, k in enumerate(keep):
                     with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:

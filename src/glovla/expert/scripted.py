@@ -54,6 +54,11 @@ class ExpertConfig:
     hover_above_top_range: tuple[float, float] = (0.06, 0.10)  #: hover height above object top, m
     grasp_height_frac_range: tuple[float, float] = (0.45, 0.65)  #: grasp height / object height
     grasp_min_above_floor: float = 0.014  #: lowest grip-site height above the object bottom, m
+    #: deepest grip site below the object's top, m. The hand's collision box is 0.033 m above the
+    #: site (measured in LIBERO): deeper, the palm lands on a tall object's top - on ketchup the
+    #: descent used to stall there, sliding, for its whole 60-step budget before a timed close,
+    #: demos no policy can imitate (the picture does not change while the clock runs)
+    max_grasp_depth_m: float = 0.02
     place_offset_range: tuple[float, float] = (-0.02, 0.02)  #: place point xy offset from basket center, m
     release_above_rim_range: tuple[float, float] = (0.02, 0.05)  #: object bottom above basket rim, m
     carry_above_rim: float = 0.06  #: object bottom above the basket rim while carrying, m
@@ -161,7 +166,7 @@ class ScriptedExpert(BasePolicy):
         height = float(hi[2] - lo[2])
         grasp_off = self._grasp_offset
         if grasp_off is None:
-            grasp_off = max(p["grasp_height_frac"] * height, c.grasp_min_above_floor)
+            grasp_off = max(p["grasp_height_frac"] * height, height - c.max_grasp_depth_m, c.grasp_min_above_floor)
         hover_z = hi[2] + p["hover_above_top"]
         start = self._start
         # Via point: halfway to the hover point, offset sideways (perpendicular to the path in xy).

@@ -343,6 +343,13 @@ class LiberoSim:
         nq = inner.sim.model.nq
         scene.write_poses(full[1:1 + nq], poses)  # a view: writes into ``full``
         env.set_init_state(full)
+        from glovla.challenge.scene import SceneBuildError, added_object_penetrations
+
+        bad = added_object_penetrations(inner, sorted(added))
+        if bad:
+            a, b, dist = min(bad, key=lambda x: x[2])
+            raise SceneBuildError(f"scene {scene.spec.id}, task {self.task.short_name}: placed {a} "
+                                  f"interpenetrates {b} by {-dist * 1000:.1f} mm")
 
     def signals_from_states(self, task, states) -> dict[str, np.ndarray]:
         """Recover per-step signals from flattened MuJoCo ``states`` (T, D) by loading each one.
