@@ -3,8 +3,10 @@
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -22,6 +24,41 @@ def test_local_backend_runs_every_job_once():
 def test_a_dead_worker_is_an_error_not_a_hang():
     with pytest.raises(RuntimeError, match="a worker process died"):
         list(run_jobs(crash_job, [{"i": i} for i in range(3)], workers=2))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has finished
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+def test_workers_die_with_a_killed_parent(tmp_path):
+    """kill -9 of the parent must not leave its workers running their jobs to the end."""
+    files = [tmp_path / f"w{i}.pid" for i in range(2)]
+    jobs = [{"pid_file": str(f), "seconds": 60} for f in files]
+    code = ("import json, sys; from glovla.parallel import run_jobs, sleep_job; "
+            f"list(run_jobs(sleep_job, json.loads({json.dumps(json.dumps(jobs))}), workers=2))")
+    parent = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.time() + 60
+        while not all(f.exists() and f.read_text() for f in files):
+            assert time.time() < deadline, "workers did not start"
+            assert parent.poll() is None, "the parent exited early"
+            time.sleep(0.2)
+        pids = [int(f.read_text()) for f in files]
+        assert all(_alive(p) for p in pids)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(10)
+        deadline = time.time() + 10
+        while any(_alive(p) for p in pids) and time.time() < deadline:
+            time.sleep(0.1)
+        assert not any(_alive(p) for p in pids), "a worker outlived its killed parent"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
 
 
 def test_bad_backend_and_workers():

@@ -50,7 +50,8 @@ class MainJobConfig:
         scenes: ``clean`` and/or challenge scene ids.
         episodes: init states per scene (0 .. episodes - 1), the same for both methods.
         workers: evaluation worker processes.
-        videos: episodes per scene recorded as GIFs for the report.
+        videos: episodes per scene recorded as GIFs for the report (first task only: a frame
+            per step costs a render).
         out: output directory (records are resumed if it already holds some).
         from_scratch: make demos, clips and policies first instead of using the shipped ones.
         demos: expert demos per task for ``from_scratch``.
@@ -62,7 +63,7 @@ class MainJobConfig:
     tasks: tuple[str, ...] = DEFAULT_TASKS
     policies: str = "libero_object"
     scenes: tuple[str, ...] = DEFAULT_SCENES
-    episodes: int = 2
+    episodes: int = 1
     workers: int = 2
     videos: int = 1
     out: str = "runs/demo"
@@ -167,7 +168,10 @@ def run(cfg: MainJobConfig) -> int:
     # one build per (task, scene) and worker, mostly
     jobs.sort(key=lambda j: (t_order[j["task"]], order[j["scene"]], j["init_index"], j["method"]))
     eval_dir = out / "eval"
-    records = evaluate(jobs, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos)
+    first = [j for j in jobs if j["task"] == tasks[0].short_name]
+    records = evaluate(first, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos)
+    records += evaluate([j for j in jobs if j["task"] != tasks[0].short_name], eval_dir, workers=cfg.workers,
+                        progress=True)
     report = out / "report"
     tables = write_report([eval_dir], report)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterable, Iterator
@@ -33,6 +34,31 @@ def _call(payload: str) -> str:
 
     fn = getattr(importlib.import_module(module), name)
     return json.dumps(fn(job))
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: on Linux, ask the kernel to SIGKILL this worker when its parent dies.
+
+    Without it, a ``kill -9`` of ``glovla eval`` left its spawned workers running their jobs to
+    the end (seen here: two orphans of a killed sweep, still alive two hours later), burning the
+    cores of the resumed run for results nobody collects.
+    """
+    import os
+    import signal
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - no prctl: keep the old behaviour
+        return
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
 
 
 BACKENDS = ("local", "ray")
@@ -66,7 +92,8 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
     ctx = mp.get_context("spawn")
     # concurrent.futures rather than multiprocessing.Pool: a worker that dies (a segfault in a
     # driver, the OOM killer) breaks the pool with an error instead of hanging it forever.
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
+                             initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
         try:
             for fut in as_completed(futures):
@@ -115,6 +142,17 @@ def echo_job(job: dict) -> dict:
     import os
 
     return {"job": job, "pid": os.getpid()}
+
+
+def sleep_job(job: dict) -> dict:
+    """A job that writes its worker's pid to ``job["pid_file"]`` and sleeps ``job["seconds"]``."""
+    import os
+    import time
+    from pathlib import Path
+
+    Path(job["pid_file"]).write_text(str(os.getpid()))
+    time.sleep(float(job["seconds"]))
+    return {"pid": os.getpid()}
 
 
 def crash_job(job: dict) -> dict:
