@@ -81,8 +81,7 @@ class MainJobConfig:
         if not self.tasks:
             raise ValueError("at least one task is needed")
         if not self.from_scratch:
-            if self.policies not in SHIPPED:
-                raise ValueError(f"unknown shipped policy set {self.policies!r}; valid: {', '.join(SHIPPED)}")
+            shipped_policies(self.policies)  # raises for an unknown set
             from glovla.sim import get_task
 
             untrained = [t for t in self.tasks if get_task(t).short_name not in SHIPPED[self.policies]]

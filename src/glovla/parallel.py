@@ -43,7 +43,6 @@ def _die_with_parent(parent_pid: int) -> None:
     the end (seen here: two orphans of a killed sweep, still alive two hours later), burning the
     cores of the resumed run for results nobody collects.
     """
-    import os
     import signal
     import sys
 

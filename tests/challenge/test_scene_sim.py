@@ -100,13 +100,14 @@ def test_a_thin_book_beside_a_flat_target_stands_and_nothing_is_placed_into_it(s
         assert not touching, f"the book touches {sorted(touching)} at init {init}"
     # control: the guard reports an added object pushed into the target
     inner = scene_sim.raw_env.env
-    names = [o.name for o in scene_sim.scene.added]
-    assert added_object_penetrations(inner, names) == []
+    raw, data = inner.sim.model._model, inner.sim.data
+    geoms_of = {o.name: scene_sim._other_boxes[o.name].geoms for o in scene_sim.scene.added}
+    assert added_object_penetrations(raw, data, geoms_of) == []
     tlo, thi = scene_sim.object_bounds()
     qpos = inner.sim.data.qpos
     qpos[book.qpos_adr:book.qpos_adr + 2] = (tlo[:2] + thi[:2]) / 2
     inner.sim.forward()
-    hits = added_object_penetrations(inner, names)
+    hits = added_object_penetrations(raw, data, geoms_of)
     assert any(a == book.obj.name and b.startswith("chocolate_pudding") for a, b, _ in hits), hits
 
 

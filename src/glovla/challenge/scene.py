@@ -190,10 +190,9 @@ def body_points_xy(raw, data, geoms) -> np.ndarray:
     """
     import mujoco
 
-    solid = geoms
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
     pts = []
-    for g in solid:
+    for g in geoms:
         R = np.asarray(data.geom_xmat[g]).reshape(3, 3)
         if raw.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
             m = int(raw.geom_dataid[g])
@@ -287,31 +286,27 @@ def radial_profile(points_xy: np.ndarray, center: np.ndarray) -> np.ndarray:
     return np.array([r[(i + k) % _BINS].max() for i in range(_BINS)])
 
 
-def added_object_penetrations(inner_env, names, depth: float = 0.002) -> list[tuple[str, str, float]]:
-    """Contacts deeper than ``depth`` m between the named (added) objects and anything but the floor.
+def added_object_penetrations(raw, data, geoms_of: dict, depth: float = 0.002) -> list[tuple[str, str, float]]:
+    """Contacts deeper than ``depth`` m between the added objects and anything but the floor.
+
+    Args:
+        raw, data: the MuJoCo model and data.
+        geoms_of: ``{added object name: its collision geom ids}`` (the simulator's ``_BodyBox.geoms``).
 
     Returns ``[(added body, other body, distance m < 0)]``. A placement that passes the footprint
     rules but interpenetrates in the real geometry would be thrown apart by the solver at the
     first step; :meth:`glovla.sim.LiberoSim.reset` refuses such a scene instead.
     """
-    sim = inner_env.sim
-    raw = sim.model._model if hasattr(sim.model, "_model") else sim.model
-    data = sim.data
-    mine = {}
-    for name in names:
-        for g in _BodyBox(raw, inner_env.obj_body_id[name]).geoms:
-            mine[int(g)] = name
-    floorish = {0} | {b for b in range(raw.nbody) if "floor" in (raw.body(b).name or "") or
-                      "table" in (raw.body(b).name or "")}
+    mine = {int(g): name for name, geoms in geoms_of.items() for g in geoms}
     out = []
     for i in range(int(data.ncon)):
         c = data.contact[i]
         if c.dist >= -depth:
             continue
-        g1, g2 = int(c.geom1), int(c.geom2)
-        for a, b in ((g1, g2), (g2, g1)):
-            if a in mine and int(raw.geom_bodyid[b]) not in floorish:
-                out.append((mine[a], raw.body(int(raw.geom_bodyid[b])).name, float(c.dist)))
+        for a, b in ((int(c.geom1), int(c.geom2)), (int(c.geom2), int(c.geom1))):
+            other = raw.body(int(raw.geom_bodyid[b])).name or ""
+            if a in mine and raw.geom_bodyid[b] != 0 and "floor" not in other and "table" not in other:
+                out.append((mine[a], other, float(c.dist)))
                 break
     return out
 

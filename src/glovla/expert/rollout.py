@@ -136,9 +136,9 @@ def demo_job(job: dict) -> dict:
     """Worker entry point for ``glovla demos generate``: record one episode into a shard file."""
     from glovla.expert.recording import file_attrs, write_demos
 
-    sim = _worker_sim(job["image_size"])
     from glovla.expert.scripted import ExpertConfig
 
+    sim = _worker_sim(job["image_size"])
     config = ExpertConfig(**job.get("expert", {}))
     result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True,
                                       config=config)
@@ -169,6 +169,8 @@ def generate_demos(
     the file's ``expert_config`` attribute records the full config used.
     Returns the output path and the per-episode results.
     """
+    import dataclasses
+    import json
     import shutil
     import tempfile
     from pathlib import Path
@@ -177,12 +179,8 @@ def generate_demos(
     from tqdm import tqdm
 
     from glovla.expert.recording import file_attrs
-    from glovla.parallel import run_jobs
-
-    import dataclasses
-    import json
-
     from glovla.expert.scripted import ExpertConfig
+    from glovla.parallel import run_jobs
 
     task = get_task(task)
     if num < 1:

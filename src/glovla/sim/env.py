@@ -345,7 +345,7 @@ class LiberoSim:
         env.set_init_state(full)
         from glovla.challenge.scene import SceneBuildError, added_object_penetrations
 
-        bad = added_object_penetrations(inner, sorted(added))
+        bad = added_object_penetrations(raw, data, {n: self._other_boxes[n].geoms for n in sorted(added)})
         if bad:
             a, b, dist = min(bad, key=lambda x: x[2])
             raise SceneBuildError(f"scene {scene.spec.id}, task {self.task.short_name}: placed {a} "
