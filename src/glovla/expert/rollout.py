@@ -163,16 +163,21 @@ def generate_demos(
     """Record ``num`` successful expert demos of ``task`` into ``out_dir/<task>_demo.hdf5``.
 
     Episode ``k`` starts from official init state ``k mod 50`` with seed ``episode_seed(seed, task, k)``;
-    failed episodes are replaced by further ones (up to ``max_attempts_factor * num`` in all).
-    Shards are written by the workers and merged here; the output appears atomically at the end.
+    failed episodes are replaced by further ones (up to ``max_attempts_factor * num`` in all), and the
+    file keeps the first ``num`` successful episodes in ``k`` order.
     ``expert`` holds :class:`~glovla.expert.scripted.ExpertConfig` overrides (JSON-able values);
     the file's ``expert_config`` attribute records the full config used.
-    Returns the output path and the per-episode results.
+
+    Nothing is lost on a crash: each episode leaves a shard (``k<k>.hdf5``, written atomically by
+    its worker) and its result (``k<k>.json``) in ``out_dir/.shards-<task>-<key>``, where ``key``
+    hashes everything that determines an episode (task, image size, seed, expert config). A rerun
+    with the same arguments reuses the finished episodes and runs only the missing ones, so it
+    writes the same file an uninterrupted run would; the shards are removed once the file is
+    written. Returns the output path and the per-episode results.
     """
     import dataclasses
     import json
     import shutil
-    import tempfile
     from pathlib import Path
 
     import h5py
@@ -180,6 +185,7 @@ def generate_demos(
 
     from glovla.expert.recording import file_attrs
     from glovla.expert.scripted import ExpertConfig
+    from glovla.io import atomic_path, write_json_atomic
     from glovla.parallel import run_jobs
 
     task = get_task(task)
@@ -191,44 +197,96 @@ def generate_demos(
     out_dir.mkdir(parents=True, exist_ok=True)
     out_path = out_dir / f"{task.short_name}_demo.hdf5"
     n_init = task.suite_spec.num_init_states
-    shard_dir = Path(tempfile.mkdtemp(prefix=".shards-", dir=out_dir))
-    results: list[dict] = []
-    try:
-        next_k, max_k = 0, int(np.ceil(max_attempts_factor * num))
-        bar = tqdm(total=num, desc=f"demos {task.short_name}", unit="demo", disable=not progress)
-        ok: dict[int, dict] = {}
-        while len(ok) < num and next_k < max_k:
-            batch = range(next_k, min(max_k, next_k + (num - len(ok))))
-            next_k = batch.stop
-            jobs = [
-                {"task": task.short_name, "k": k, "init_index": k % n_init, "seed": episode_seed(seed, task.index, k),
-                 "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5"), "expert": expert}
-                for k in batch
-            ]
-            for r in run_jobs(demo_job, jobs, workers=workers):
-                results.append(r)
-                if r["success"]:
-                    ok[r["k"]] = r
-                    bar.update(1)
-        bar.close()
-        if len(ok) < num:
-            raise RuntimeError(f"only {len(ok)} of {num} demos succeeded in {next_k} attempts for {task.short_name}")
-        keep = sorted(ok)[:num]
-        from glovla.io import atomic_path
-
-        with atomic_path(out_path, suffix=".hdf5.tmp") as tmp:
-            with h5py.File(tmp, "w") as dst:
-                data = dst.create_group("data")
-                for key, val in file_attrs(task, image_size).items():
-                    data.attrs[key] = val
-                data.attrs["expert_config"] = expert_json
-                total = 0
-                for i, k in enumerate(keep):
-                    with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
-                        src.copy(src["data/demo_0"], data, name=f"demo_{i}")
-                        total += int(src["data/demo_0"].attrs["num_samples"])
-                data.attrs["total"] = total
-    finally:
-        shutil.rmtree(shard_dir, ignore_errors=True)
+    shard_dir = shard_dir_for(out_dir, task, image_size, seed, expert_json)
+    shard_dir.mkdir(exist_ok=True)
+    done = _finished_shards(shard_dir)  # {k: result} of an interrupted earlier run
+    results: list[dict] = list(done.values())
+    ok: dict[int, dict] = {k: r for k, r in done.items() if r["success"]}
+    max_k = int(np.ceil(max_attempts_factor * num))
+    bar = tqdm(total=num, initial=min(len(ok), num), desc=f"demos {task.short_name}", unit="demo",
+               disable=not progress)
+    while batch := _next_batch(done, num, max_k):
+        jobs = [
+            {"task": task.short_name, "k": k, "init_index": k % n_init, "seed": episode_seed(seed, task.index, k),
+             "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5"), "expert": expert}
+            for k in batch
+        ]
+        for r in run_jobs(demo_job, jobs, workers=workers):
+            write_json_atomic(shard_dir / f"k{r['k']:05d}.json", r)  # after its shard: marks it finished
+            done[r["k"]] = r
+            results.append(r)
+            if r["success"]:
+                ok[r["k"]] = r
+                bar.update(1)
+    bar.close()
+    if len(ok) < num:
+        raise RuntimeError(f"only {len(ok)} of {num} demos succeeded in {len(done)} attempts for {task.short_name}")
+    keep = sorted(ok)[:num]
+    with atomic_path(out_path, suffix=".hdf5.tmp") as tmp:
+        with h5py.File(tmp, "w") as dst:
+            data = dst.create_group("data")
+            for name, val in file_attrs(task, image_size).items():
+                data.attrs[name] = val
+            data.attrs["expert_config"] = expert_json
+            total = 0
+            for i, k in enumerate(keep):
+                with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
+                    src.copy(src["data/demo_0"], data, name=f"demo_{i}")
+                    total += int(src["data/demo_0"].attrs["num_samples"])
+            data.attrs["total"] = total
+    shutil.rmtree(shard_dir, ignore_errors=True)
     results.sort(key=lambda r: r["k"])
     return str(out_path), results
+
+
+def _next_batch(done: dict[int, dict], num: int, max_k: int) -> list[int]:
+    """The episodes to run next: those not run yet, in ``k`` order, that could be among the first
+    ``num`` successes (all of them, if each succeeded). Empty when the first ``num`` successes are
+    known or every ``k < max_k`` has run. Depends only on which episodes finished, not on the order
+    they finished in, so an interrupted and resumed run keeps the same episodes as one that was not."""
+    batch: list[int] = []
+    have = 0
+    for k in range(max_k):
+        if have + len(batch) >= num:
+            break
+        if k in done:
+            have += int(bool(done[k]["success"]))
+        else:
+            batch.append(k)
+    return batch
+
+
+SHARD_FORMAT = 1  #: bump when a shard's layout or an episode's determinants change
+
+
+def shard_dir_for(out_dir, task, image_size: int, seed: int, expert_json: str):
+    """Where :func:`generate_demos` keeps the finished episodes of one setting: a name that hashes
+    everything that determines an episode (the task, image size, seed and full expert config)."""
+    import hashlib
+    import json
+    from pathlib import Path
+
+    task = get_task(task)
+    key = hashlib.sha1(json.dumps([SHARD_FORMAT, task.name, int(image_size), int(seed), expert_json]).encode())
+    return Path(out_dir) / f".shards-{task.short_name}-{key.hexdigest()[:12]}"
+
+
+def _finished_shards(shard_dir) -> dict[int, dict]:
+    """Results of the episodes an earlier run finished in ``shard_dir``: ``{k: result}``.
+
+    An episode counts as finished when its result file parses and, for a success, its shard is
+    there too (a worker writes the shard before the parent writes the result, both atomically).
+    """
+    import json
+
+    done: dict[int, dict] = {}
+    for p in sorted(shard_dir.glob("k*.json")):
+        try:
+            r = json.loads(p.read_text())
+            k = int(r["k"])
+        except (ValueError, KeyError, TypeError):
+            continue  # unreadable: run that episode again
+        if r.get("success") and not (shard_dir / f"k{k:05d}.hdf5").is_file():
+            continue
+        done[k] = r
+    return done
