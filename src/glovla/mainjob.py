@@ -167,10 +167,8 @@ def run(cfg: MainJobConfig) -> int:
     # one build per (task, scene) and worker, mostly
     jobs.sort(key=lambda j: (t_order[j["task"]], order[j["scene"]], j["init_index"], j["method"]))
     eval_dir = out / "eval"
-    first = [j for j in jobs if j["task"] == tasks[0].short_name]
-    records = evaluate(first, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos)
-    records += evaluate([j for j in jobs if j["task"] != tasks[0].short_name], eval_dir, workers=cfg.workers,
-                        progress=True)
+    records = evaluate(jobs, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos,
+                       video_tasks=[tasks[0].short_name])
     report = out / "report"
     tables = write_report([eval_dir], report)
 

@@ -71,3 +71,14 @@ def test_rerunning_resumes_and_retries_only_errors(tmp_path):
     assert len((tmp_path / "records.jsonl").read_text().splitlines()) == 3
     assert {k: v for k, v in second[1].items() if k not in ("wall_s", "policy_time_s")} == \
            {k: v for k, v in first[1].items() if k not in ("wall_s", "policy_time_s")}
+
+
+@pytest.mark.sim
+def test_videos_only_for_the_named_tasks(tmp_path):
+    jobs = plan(["butter", "tomato_sauce"], runs=1, episodes=1, method="glovla", policy_spec="oracle", seed=0,
+                image_size=32)
+    recs = evaluate(jobs, tmp_path, progress=False, videos=1, video_tasks=["butter"])
+    by_task = {r["task"]: r for r in recs}
+    assert (tmp_path / by_task["butter"]["video"]).is_file()
+    assert "video" not in by_task["tomato_sauce"]
+    assert not (tmp_path / "videos" / "glovla" / "clean" / "tomato_sauce_00.gif").exists()

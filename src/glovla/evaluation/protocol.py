@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -132,11 +133,14 @@ def video_path(job: dict) -> str:
 
 
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
-             backend: str = "local", address: str | None = None) -> list[dict]:
+             backend: str = "local", address: str | None = None,
+             video_tasks: Sequence[str] | None = None) -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
     ``videos``: record an agentview GIF for the first ``videos`` init states of each (task, scene);
     the same init states for both methods, so a report can show them side by side.
+    ``video_tasks``: only for these tasks (short names; ``None``: every task). A video costs a
+    render per step.
     """
     from tqdm import tqdm
 
@@ -144,7 +148,7 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     done = store.latest()
     jobs = [dict(j) for j in jobs]
     for j in jobs:
-        if videos and int(j["init_index"]) < videos:
+        if videos and int(j["init_index"]) < videos and (video_tasks is None or j["task"] in video_tasks):
             j["video"], j["out_dir"] = video_path(j), str(Path(out_dir))
 
     def key(j):
