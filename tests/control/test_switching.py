@@ -74,6 +74,8 @@ def test_modes_follow_app_grasp_trans_place_end():
     policy.advance(obs(AT_BASKET, LIFTED), success=True)  # t 5: success -> end
     assert policy.done and policy.mode is Mode.END
     assert policy.mode_timeline == [(0, "app"), (1, "grasp"), (3, "trans"), (4, "place"), (5, "end")]
+    assert [(e["t"], e["mode"], e["guard"]) for e in policy.exits] == [
+        (1, "app", "handoff"), (3, "grasp", "lift"), (4, "trans", "handoff"), (5, "place", "success")]
     assert policy.steps_per_mode == {"app": 1, "grasp": 2, "trans": 1, "place": 1}
     assert policy.queries == 2 and len(grasp.prompts) == 1 and len(place.prompts) == 1
     assert [h["mode"] for h in policy.handoffs] == ["app", "trans"]
@@ -96,6 +98,8 @@ def test_spent_budgets_pass_control_on_without_ending_the_episode():
     assert policy.mode_timeline == [(0, "app"), (3, "grasp"), (4, "trans"), (5, "place"), (7, "end")]
     guards = [(h["mode"], h["t"], h["guard"]) for h in policy.handoffs]
     assert guards == [("app", 3, "budget"), ("trans", 5, "budget")]
+    assert [(e["mode"], e["t"], e["guard"]) for e in policy.exits] == [
+        ("app", 3, "budget"), ("grasp", 4, "budget"), ("trans", 5, "budget"), ("place", 7, "budget")]
 
 
 def test_a_handoff_guard_is_reported_over_a_spent_budget():

@@ -42,7 +42,7 @@ def test_report_html_without_a_browser(tmp_path):
     d = _records(tmp_path)
     write_report([d], tmp_path / "rep")
     page = (tmp_path / "rep" / "report.html").read_text()
-    assert page.count("<table>") == 4
+    assert page.count("<table>") == 5  # Tables I-III, cost, GloVLA failures
     assert page.count("data:image/png;base64,") == 3
     assert page.count("data:image/gif;base64,") == 8  # 4 scenes x (FullVLA | GloVLA)
     assert "Table II" in page and "Table III" in page
@@ -62,5 +62,5 @@ def test_report_opens_in_headless_chromium(tmp_path):
     m = re.search(r'data-loaded="tables=(\d+) images=(\d+) broken=(\d+)"', out.stdout)
     assert m, "the report's load script did not run"
     tables, images, broken = map(int, m.groups())
-    assert (tables, images, broken) == (4, 3 + 8, 0)
+    assert (tables, images, broken) == (5, 3 + 8, 0)
     assert "FullVLA" in out.stdout and "GloVLA" in out.stdout

@@ -5,6 +5,8 @@ import json
 from glovla.evaluation.protocol import RecordStore
 from glovla.evaluation.tables import (
     cost_table,
+    failure_phase,
+    failure_table,
     load_records,
     table1,
     table2,
@@ -98,6 +100,47 @@ def test_report_writes_challenge_tables_only_with_challenge_records(tmp_path):
         store = RecordStore(d)
         for r in recs:
             store.append(r)
-    assert set(write_report([clean], tmp_path / "r1")) == {"table1", "cost"}
-    assert set(write_report([clean, chal], tmp_path / "r2")) == {"table1", "cost", "table2", "table3"}
+    assert set(write_report([clean], tmp_path / "r1")) == {"table1", "cost", "failures"}
+    assert set(write_report([clean, chal], tmp_path / "r2")) == {"table1", "cost", "failures", "table2", "table3"}
     assert (tmp_path / "r2" / "table2.tex").read_text().count(r"\\") >= 4
+
+
+def _glovla(success, exits=None, timeline=None, error=None, task="milk"):
+    r = {"task": task, "method": "glovla", "success": success, "error": error, "transport": {}}
+    if exits is not None:
+        r["exits"] = [{"t": t, "mode": m, "guard": g} for t, m, g in exits]
+    if timeline is not None:
+        r["mode_timeline"] = timeline
+    return r
+
+
+def test_failure_phase_is_the_first_spent_budget():
+    lifted = [(16, "app", "handoff"), (60, "grasp", "lift")]
+    assert failure_phase(_glovla(True, lifted)) is None
+    assert failure_phase(_glovla(False, [(16, "app", "handoff"), (116, "grasp", "budget"),
+                                         (140, "trans", "handoff"), (200, "place", "budget")])) == "grasp budget"
+    assert failure_phase(_glovla(False, [*lifted, (90, "trans", "handoff"), (150, "place", "budget")])) == "place budget"
+    assert failure_phase(_glovla(False, [(120, "app", "budget")])) == "app budget"
+    assert failure_phase(_glovla(False, lifted)) == "step limit"  # 280 steps came first
+    assert failure_phase(_glovla(False, [], error="RemotePolicyError: gone")) == "error"
+
+
+def test_failure_phase_of_records_without_exits_reads_the_timeline():
+    # default budgets N_grasp = 100, N_place = 60: a 100-step grasp ran out; a 44-step one lifted
+    spent = [[0, "app"], [16, "grasp"], [116, "trans"], [145, "place"], [205, "end"]]
+    lifted = [[0, "app"], [16, "grasp"], [60, "trans"], [90, "place"], [150, "end"]]
+    assert failure_phase(_glovla(False, timeline=spent)) == "grasp budget"
+    assert failure_phase(_glovla(False, timeline=lifted)) == "place budget"
+
+
+def test_failure_table_counts_per_task_and_in_all():
+    grasp_fail = [(16, "app", "handoff"), (116, "grasp", "budget")]
+    recs = [_glovla(True, []), _glovla(False, grasp_fail), _glovla(False, grasp_fail, task="butter"),
+            _glovla(False, [], error="boom", task="butter"), {**_glovla(False, grasp_fail), "method": "fullvla"}]
+    t = failure_table(recs)
+    assert t["header"][:4] == ["task", "episodes", "failures", "approach: budget spent"]
+    rows = {r[0]: r for r in t["rows"]}
+    #                       episodes failures app grasp trans place limit error
+    assert rows["Butter"] == ["Butter", "2", "1", "0", "1", "0", "0", "0", "1"]
+    assert rows["Milk"] == ["Milk", "2", "1", "0", "1", "0", "0", "0", "0"]  # the FullVLA record is not counted
+    assert rows["**All**"][1:] == ["4", "2", "0", "2", "0", "0", "0", "1"]

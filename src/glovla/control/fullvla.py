@@ -40,6 +40,7 @@ class FullVLAController:
         self.steps_per_mode = {"full": 0}
         self.mode_timeline = [(0, "full")]
         self.handoffs: list[dict] = []
+        self.exits: list[dict] = []  # one mode, never left
 
     @property
     def done(self) -> bool:

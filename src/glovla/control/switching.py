@@ -70,7 +70,9 @@ class HybridPolicy:
     (``(t, mode)`` at each mode entry, starting with ``(0, "app")``) and ``handoffs`` (one dict per
     controller exit: ``mode``, ``t``, ``p_ee`` and ``target`` (m, lists), ``error`` = ||p_ee - target||
     (m), ``center`` (c_hat_j) and ``center_distance`` = ||p_ee - c_hat_j|| (m, Eq. 12's left side),
-    and ``guard``, ``"handoff"`` for entry into H_j or ``"budget"``).
+    and ``guard``, ``"handoff"`` for entry into H_j or ``"budget"``) and ``exits`` (one dict per mode
+    exit: ``t``, ``mode`` and the ``guard`` of Eq. 11 that fired: ``"handoff"``, ``"lift"``,
+    ``"success"`` or ``"budget"``).
     """
 
     def __init__(
@@ -108,6 +110,7 @@ class HybridPolicy:
         self.queries = 0
         self.mode_timeline: list[tuple[int, str]] = [(0, Mode.APP.value)]
         self.handoffs: list[dict] = []
+        self.exits: list[dict] = []
 
     @property
     def done(self) -> bool:
@@ -161,6 +164,7 @@ class HybridPolicy:
                     # ||p_ee - c_hat_j||: the left side of Eq. 12 (c_hat = c in simulation)
                     "center": center.tolist(), "center_distance": float(np.linalg.norm(p_ee - center)),
                 })
+            self.exits.append({"t": self.t, "mode": self.mode.value, "guard": guard})
             self.mode = _NEXT[self.mode]
             self.t_mode = self.t
             self._queue = []  # a learned mode re-queries its policy on entry

@@ -80,7 +80,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         "suite": task.suite if scene in (None, "clean") else "libero_challenge", "scene": scene, "task": task.short_name, "init_index": int(init_index),
         "seed": int(seed), "method": config.method, "policy_id": policy_id, "success": False, "steps": 0,
         "steps_per_mode": {}, "mode_timeline": [], "policy_queries": 0, "policy_time_s": 0.0, "renders": 0,
-        "handoffs": [], "wall_s": 0.0, "error": None,
+        "handoffs": [], "exits": [], "wall_s": 0.0, "error": None,
     }
     frames = []
     t0 = time.perf_counter()
@@ -116,6 +116,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         record["steps_per_mode"] = dict(ctrl.steps_per_mode)
         record["mode_timeline"] = [list(x) for x in ctrl.mode_timeline]
         record["handoffs"] = [dict(h) for h in ctrl.handoffs]
+        record["exits"] = [dict(e) for e in ctrl.exits]
     record["policy_queries"] = int(sum(p.queries for p in timed.values()))
     record["policy_time_s"] = round(sum(p.seconds for p in timed.values()), 6)
     record["renders"] = int(sim.renders - renders0 - video_renders)  # those the policies needed

@@ -94,6 +94,72 @@ def cost_table(records: list[dict]) -> dict:
     return {"title": title, "header": header, "rows": body}
 
 
+# ------------------------------------------------------------------------------ GloVLA failures
+#: where a failed GloVLA episode went wrong -> column of the failure table, in phase order
+FAILURE_COLUMNS = {
+    "app budget": "approach: budget spent",  # never reached H_o
+    "grasp budget": "grasp: no lift",  # pi_g never lifted the object by the lift margin
+    "trans budget": "transport: budget spent",  # never reached H_b (the object may have dropped)
+    "place budget": "place: no success",  # pi_p's budget ran out without the success predicate
+    "step limit": "step limit",  # the suite's episode limit came first
+    "error": "error",
+}
+
+
+def _exits_from_timeline(record: dict) -> list[dict]:
+    """Mode exits of a record written before records had ``exits``: a mode whose stay reached its
+    budget N_m counts as a budget exit (a goal guard firing on exactly that step reads as budget)."""
+    from glovla.control.transport import TransportConfig
+
+    cfg = TransportConfig(**(record.get("transport") or {}))
+    budget = {"app": cfg.N_app, "grasp": cfg.N_grasp, "trans": cfg.N_trans, "place": cfg.N_place}
+    tl = record.get("mode_timeline") or []
+    return [{"t": t1, "mode": m0, "guard": "budget" if t1 - t0 >= budget[m0] else "goal"}
+            for (t0, m0), (t1, _) in zip(tl, tl[1:]) if m0 in budget]
+
+
+def failure_phase(record: dict) -> str | None:
+    """The :data:`FAILURE_COLUMNS` key of a GloVLA episode's failure (None for a success).
+
+    The first mode that ran out of its budget (Eq. 11's B_m fired instead of the mode's goal
+    guard) is where the episode went wrong; with no spent budget, the suite's step limit ended it.
+    """
+    if record.get("error"):
+        return "error"
+    if record.get("success"):
+        return None
+    exits = record["exits"] if "exits" in record else _exits_from_timeline(record)
+    for e in exits:
+        if e["guard"] == "budget":
+            return f"{e['mode']} budget"
+    return "step limit"
+
+
+def failure_table(records: list[dict]) -> dict:
+    """Per task: GloVLA's failed episodes by the phase that failed (:func:`failure_phase`)."""
+    keys = list(FAILURE_COLUMNS)
+    counts: dict[str, dict[str, int]] = {}
+    for r in records:
+        if r["method"] != "glovla":
+            continue
+        row = counts.setdefault(r["task"], {"episodes": 0, **{k: 0 for k in keys}})
+        row["episodes"] += 1
+        phase = failure_phase(r)
+        if phase is not None:
+            row[phase] += 1
+    header = ["task", "episodes", "failures", *FAILURE_COLUMNS.values()]
+    body = []
+    for task in sorted(counts, key=lambda t: get_task(t).index):
+        row = counts[task]
+        body.append([get_task(task).object_label.title(), str(row["episodes"]),
+                     str(sum(row[k] for k in keys if k != "error")), *(str(row[k]) for k in keys)])
+    total = {k: sum(c[k] for c in counts.values()) for k in ["episodes", *keys]}
+    body.append(["**All**", str(total["episodes"]), str(sum(total[k] for k in keys if k != "error")),
+                 *(str(total[k]) for k in keys)])
+    return {"title": "GloVLA failures by phase (episodes; the first mode whose step budget ran out)",
+            "header": header, "rows": body}
+
+
 # ------------------------------------------------------------------------------ LIBERO-Challenge
 METHODS = ("fullvla", "glovla")
 METHOD_LABEL = {"fullvla": "FullVLA", "glovla": "GloVLA"}
@@ -254,6 +320,8 @@ def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tables = {"table1": table1(records), "cost": cost_table(records)}
+    if any(r["method"] == "glovla" for r in records):
+        tables["failures"] = failure_table(records)
     if any(r.get("scene") not in (None, "clean") for r in records):
         tables["table2"] = table2(records)
         tables["table3"] = table3(records)
