@@ -171,12 +171,28 @@ def cmd_extract(args) -> int:
     return 0
 
 
+def index_set(spec: str) -> list[int]:
+    """``"40-49"``, ``"3,7"``, ``"0-4,9"`` or ``""`` -> sorted distinct indices (>= 0)."""
+    out: set[int] = set()
+    for part in filter(None, (p.strip() for p in spec.split(","))):
+        lo, sep, hi = part.partition("-")
+        try:
+            a, b = int(lo), int(hi if sep else lo)
+        except ValueError:
+            raise ValueError(f"bad index list {spec!r}: use e.g. 40-49 or 3,7") from None
+        if a < 0 or b < a:
+            raise ValueError(f"bad index range {part!r} in {spec!r}")
+        out.update(range(a, b + 1))
+    return sorted(out)
+
+
 def cmd_train(args) -> int:
     from glovla.policies.vla.train import TrainConfig, train
 
     cfg = TrainConfig(steps=args.steps, seed=args.seed, batch_size=args.batch_size, lr=args.lr,
                       ckpt_every=args.ckpt_every, threads=args.threads)
-    summary = train(args.data, args.out, cfg, progress=not args.json)
+    summary = train(args.data, args.out, cfg, progress=not args.json,
+                    hold_out_inits=index_set(args.hold_out_inits))
     if args.json:
         _print_json(summary)
     else:
@@ -263,7 +279,7 @@ def cmd_eval(args) -> int:
     size = _image_size_for(args.method, args.policy, args.image_size)
     transport = _transport_overrides(args.transport)
     jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size,
-                scenes=scenes, transport=transport)
+                scenes=scenes, transport=transport, first_run=args.first_run)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address)
     summary = summarize(records)
@@ -532,6 +548,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--tasks", nargs="*")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per run")
     ev.add_argument("--runs", type=int, default=5)
+    ev.add_argument("--first-run", type=int, default=0, metavar="R",
+                    help="start at run R (run r uses init states episodes*r .. episodes*r + episodes - 1)")
     ev.add_argument("--workers", type=int, default=1)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
@@ -603,6 +621,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--lr", type=float, default=3e-4)
     tr.add_argument("--ckpt-every", type=int, default=500)
     tr.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
+    tr.add_argument("--hold-out-inits", default="", metavar="SPEC",
+                    help="official init states whose demos and clips are left out, e.g. 40-49 or 3,7")
     tr.add_argument("--json", action="store_true")
     tr.set_defaults(fn=cmd_train)
     return p

@@ -17,6 +17,11 @@ def test_plan_splits_the_50_init_states_into_5_runs_of_10():
     assert [j["seed"] for j in jobs] == [j["seed"] for j in again]  # seeds do not depend on the method
     with pytest.raises(ValueError, match="exceeds the 50 official init states"):
         plan(["milk"], 6, 10, "glovla", "oracle", 0, 64)
+    last = plan(["alphabet_soup"], 1, 10, "glovla", "oracle", 0, 64, first_run=4)  # run 4 alone: 40-49
+    assert [(j["run"], j["init_index"], j["seed"]) for j in last] == [(j["run"], j["init_index"], j["seed"])
+                                                                      for j in jobs[40:]]
+    with pytest.raises(ValueError, match="exceeds the 50 official init states"):
+        plan(["milk"], 2, 10, "glovla", "oracle", 0, 64, first_run=4)
 
 
 def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):

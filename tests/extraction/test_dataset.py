@@ -44,6 +44,7 @@ def test_clips_follow_the_manifest_and_carry_phase_instructions(demos, tmp_path,
         for row in m["demos"]:
             g = fg["data"][row["grasp_clip"]]
             assert g.attrs["instruction"] == "pick up the chocolate pudding"
+            assert g.attrs["init_index"] == src[f"data/{row['demo']}"].attrs["init_index"]  # for --hold-out-inits
             assert g.attrs["t0"] == row["t_g0"] and g.attrs["t1"] == row["t_g1"]
             np.testing.assert_array_equal(g["actions"][()], src[f"data/{row['demo']}/actions"][row["t_g0"]:row["t_g1"]])
             assert g["obs/agentview_rgb"].shape[0] == row["grasp_len"] == row["t_g1"] - row["t_g0"]

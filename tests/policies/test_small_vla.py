@@ -65,6 +65,39 @@ def test_windows_pad_with_the_demo_last_action(dataset):
     assert ep.state.shape == (39, 8)
 
 
+def test_held_out_init_states_are_left_out(dataset, tmp_path):
+    import h5py
+
+    from glovla.expert.recording import DemoFileError
+
+    ep = load_episodes([dataset], hold_out_inits=[1])  # demos of 12, 13, 14 steps at init states 0, 1, 2
+    assert len(ep) == 12 + 14
+    with pytest.raises(DemoFileError, match=r"outside the held-out init states \[0, 1, 2\]"):
+        load_episodes([dataset], hold_out_inits=[0, 1, 2])
+    bare = tmp_path / "bare.hdf5"
+    bare.write_bytes(dataset.read_bytes())
+    with h5py.File(bare, "a") as f:
+        del f["data/demo_0"].attrs["init_index"]
+    assert len(load_episodes([bare])) == 39  # without a hold-out the attribute is not needed
+    with pytest.raises(DemoFileError, match="no init_index attribute"):
+        load_episodes([bare], hold_out_inits=[1])
+    s = train([dataset], tmp_path / "ck", TrainConfig(steps=2, batch_size=4, horizon=4), progress=False,
+              hold_out_inits=[2])
+    assert s["samples"] == 25 and s["held_out_init_states"] == [2]
+    cfg = json.loads((tmp_path / "ck" / "config.json").read_text())
+    assert cfg["train"]["held_out_init_states"] == [2]
+
+
+def test_index_set_spec():
+    from glovla.cli import index_set
+
+    assert index_set("40-49") == list(range(40, 50))
+    assert index_set("3,7, 0-1") == [0, 1, 3, 7] and index_set("") == []
+    for bad in ("4-2", "x", "-3", "1-"):
+        with pytest.raises(ValueError):
+            index_set(bad)
+
+
 def test_training_lowers_the_loss_and_the_checkpoint_round_trips(dataset, tmp_path):
     cfg = TrainConfig(steps=60, batch_size=16, lr=1e-3, warmup=5, horizon=4, ckpt_every=30)
     s = train([dataset], tmp_path / "ck", cfg, progress=False)

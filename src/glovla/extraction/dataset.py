@@ -192,6 +192,8 @@ def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=Non
                                 g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
                                                 "task": task.short_name, "source_file": str(path),
                                                 "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
+                                if "init_index" in f["data"][name].attrs:  # lets training hold init states out
+                                    g.attrs["init_index"] = int(f["data"][name].attrs["init_index"])
                                 counts[ph] += 1
                                 totals[ph] += n
                                 row[f"{ph}_len"] = n

@@ -49,8 +49,14 @@ class Episodes:
         return self.actions[steps]
 
 
-def load_episodes(paths) -> Episodes:
-    """Read every demo of every file in ``paths`` into memory (validated)."""
+def load_episodes(paths, hold_out_inits=()) -> Episodes:
+    """Read every demo of every file in ``paths`` into memory (validated).
+
+    ``hold_out_inits``: official init-state indices whose demos (or clips cut from them) are left
+    out, so that an evaluation on those init states is on held-out ones. Needs the demos'
+    ``init_index`` attribute (demo files and clip files written by this package have it).
+    """
+    hold_out = {int(i) for i in hold_out_inits}
     parts = {k: [] for k in ("image", "wrist", "state", "actions", "end", "instr")}
     instructions: list[str] = []
     n = 0
@@ -64,6 +70,12 @@ def load_episodes(paths) -> Episodes:
                     if k not in g:
                         raise DemoFileError(f"{path}: {name}/{k}: missing key (the small VLA trains on images, "
                                             f"ee_pos, ee_ori and gripper_states)")
+                if hold_out:
+                    if "init_index" not in g.attrs:
+                        raise DemoFileError(f"{path}: {name}: no init_index attribute, so init states cannot be "
+                                            f"held out (clip files from before 2026-12-13: extract them again)")
+                    if int(g.attrs["init_index"]) in hold_out:
+                        continue
                 T = int(g["actions"].shape[0])
                 if T == 0:
                     continue
@@ -90,7 +102,8 @@ def load_episodes(paths) -> Episodes:
                 parts["end"].append(np.full(T, n, dtype=np.int64))
                 parts["instr"].append(np.full(T, instructions.index(instr), dtype=np.int64))
     if n == 0:
-        raise DemoFileError(f"no training steps in {list(map(str, paths))}")
+        held = f" outside the held-out init states {sorted(hold_out)}" if hold_out else ""
+        raise DemoFileError(f"no training steps{held} in {list(map(str, paths))}")
     return Episodes(
         image=np.concatenate(parts["image"]), wrist=np.concatenate(parts["wrist"]),
         state=np.concatenate(parts["state"]).astype(np.float32),

@@ -135,11 +135,12 @@ def _plot_loss(path: Path, losses: list[list[float]]) -> None:
 
 
 def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = True,
-          stop_at: int | None = None) -> dict:
+          stop_at: int | None = None, hold_out_inits=()) -> dict:
     """Train (or resume) a small VLA on ``data_paths``; returns the training summary.
 
     ``stop_at`` ends this call after that many total steps (with a checkpoint), as an interruption
-    would; calling again resumes.
+    would; calling again resumes. ``hold_out_inits``: official init states whose demos are left
+    out (see :func:`~glovla.policies.vla.data.load_episodes`); recorded in the checkpoint.
     """
     from tqdm import tqdm
 
@@ -149,7 +150,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_load = time.perf_counter()
-    ep = load_episodes(data_paths)
+    held_out = sorted({int(i) for i in hold_out_inits})
+    ep = load_episodes(data_paths, hold_out_inits=held_out)
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon)
     norm = normalization(ep)
@@ -176,7 +178,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     n_params = sum(p.numel() for p in model.parameters())
 
     def checkpoint(step: int) -> None:
-        info = {"step": step, "steps": cfg.steps, "data": [str(p) for p in data_paths], "samples": len(ep),
+        info = {"step": step, "steps": cfg.steps, "data": [str(p) for p in data_paths],
+                "held_out_init_states": held_out, "samples": len(ep),
                 "instructions": ep.instructions, "train_config": asdict(cfg), "params": n_params,
                 "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
                 "elapsed_s": round(elapsed, 1)}
@@ -219,7 +222,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     if start >= cfg.steps and not (out / "model.safetensors").is_file():
         checkpoint(cfg.steps)
     done = min(cfg.steps, stop_at or cfg.steps)
-    return {"out": str(out), "steps": done, "resumed_from": start, "samples": len(ep), "params": n_params,
+    return {"out": str(out), "steps": done, "resumed_from": start, "samples": len(ep),
+            "held_out_init_states": held_out, "params": n_params,
             "instructions": ep.instructions, "load_s": round(load_s, 1), "train_s": round(elapsed, 1),
             "s_per_step": round(elapsed / max(1, done - start), 4),
             "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
