@@ -74,14 +74,14 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
          scenes=(None,), transport: dict | None = None, first_run: int = 0) -> list[dict]:
     """Episode jobs: per task and scene, runs ``first_run`` .. ``first_run + runs - 1`` of
     ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``)."""
+    if first_run < 0:
+        raise ValueError(f"first_run must be >= 0, got {first_run}")
     jobs = []
     # the policy id names everything that changes behaviour, so records of other settings never mix
     policy_id = policy_spec + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
     for task in tasks:
         task = get_task(task)
         n_init = task.suite_spec.num_init_states
-        if first_run < 0:
-            raise ValueError(f"first_run must be >= 0, got {first_run}")
         if (first_run + runs) * episodes > n_init:
             raise ValueError(f"(first run + runs) x episodes = {(first_run + runs) * episodes} exceeds the "
                              f"{n_init} official init states")

@@ -199,11 +199,10 @@ def generate_demos(
     n_init = task.suite_spec.num_init_states
     shard_dir = shard_dir_for(out_dir, task, image_size, seed, expert_json)
     shard_dir.mkdir(exist_ok=True)
-    done = _finished_shards(shard_dir)  # {k: result} of an interrupted earlier run
-    results: list[dict] = list(done.values())
-    ok: dict[int, dict] = {k: r for k, r in done.items() if r["success"]}
+    done = _finished_shards(shard_dir)  # {k: result}, starting with those of an interrupted earlier run
     max_k = int(np.ceil(max_attempts_factor * num))
-    bar = tqdm(total=num, initial=min(len(ok), num), desc=f"demos {task.short_name}", unit="demo",
+    n_ok = sum(bool(r["success"]) for r in done.values())
+    bar = tqdm(total=num, initial=min(n_ok, num), desc=f"demos {task.short_name}", unit="demo",
                disable=not progress)
     while batch := _next_batch(done, num, max_k):
         jobs = [
@@ -214,14 +213,13 @@ def generate_demos(
         for r in run_jobs(demo_job, jobs, workers=workers):
             write_json_atomic(shard_dir / f"k{r['k']:05d}.json", r)  # after its shard: marks it finished
             done[r["k"]] = r
-            results.append(r)
             if r["success"]:
-                ok[r["k"]] = r
                 bar.update(1)
     bar.close()
+    ok = sorted(k for k, r in done.items() if r["success"])
     if len(ok) < num:
         raise RuntimeError(f"only {len(ok)} of {num} demos succeeded in {len(done)} attempts for {task.short_name}")
-    keep = sorted(ok)[:num]
+    keep = ok[:num]
     with atomic_path(out_path, suffix=".hdf5.tmp") as tmp:
         with h5py.File(tmp, "w") as dst:
             data = dst.create_group("data")
@@ -235,8 +233,7 @@ def generate_demos(
                     total += int(src["data/demo_0"].attrs["num_samples"])
             data.attrs["total"] = total
     shutil.rmtree(shard_dir, ignore_errors=True)
-    results.sort(key=lambda r: r["k"])
-    return str(out_path), results
+    return str(out_path), [done[k] for k in sorted(done)]
 
 
 def _next_batch(done: dict[int, dict], num: int, max_k: int) -> list[int]:
