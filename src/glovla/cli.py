@@ -190,7 +190,7 @@ def cmd_train(args) -> int:
     from glovla.policies.vla.train import TrainConfig, train
 
     cfg = TrainConfig(steps=args.steps, seed=args.seed, batch_size=args.batch_size, lr=args.lr,
-                      ckpt_every=args.ckpt_every, threads=args.threads)
+                      ckpt_every=args.ckpt_every, threads=args.threads, state_features=args.state_features)
     summary = train(args.data, args.out, cfg, progress=not args.json,
                     hold_out_inits=index_set(args.hold_out_inits))
     if args.json:
@@ -623,6 +623,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--threads", type=int, default=0, help="torch threads (0 = default)")
     tr.add_argument("--hold-out-inits", default="", metavar="SPEC",
                     help="official init states whose demos and clips are left out, e.g. 40-49 or 3,7")
+    tr.add_argument("--state-features", choices=["rot6d", "axis_angle"], default="rot6d",
+                    help="the state's orientation as the network sees it (axis_angle: as trained before rot6d)")
     tr.add_argument("--json", action="store_true")
     tr.set_defaults(fn=cmd_train)
     return p

@@ -1,7 +1,7 @@
 """Hybrid switching policy (Eqs. 10-11) with fake local policies and hand-made observations.
 
 Scene: object resting at (0, 0, 0.02), basket at (0.3, 0, 0.05). With the default offsets the
-controller targets are p^h_o = (0, 0, 0.12) and p^h_b = (0.3, 0, 0.20); epsilon = 0.02 m.
+controller targets are p^h_o = (0, 0, 0.12) and p^h_b = (0.3, 0, 0.20); epsilon = 0.01 m (the default).
 """
 
 import numpy as np

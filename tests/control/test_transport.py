@@ -59,13 +59,13 @@ def test_handoff_set_boundary_is_inclusive():
 def test_coverage_bound_is_epsilon_plus_eta_plus_offset_norm():
     # 0.02 + 0.01 + ||(0.03, 0.04, 0)|| = 0.02 + 0.01 + 0.05 = 0.08
     assert coverage_bound(0.02, 0.01, [0.03, 0.04, 0.0]) == pytest.approx(0.08)
-    # defaults: epsilon 0.02, eta 0, ||delta_o|| = z_g = 0.12 -> 0.14 <= r_o = 0.20;
-    # ||delta_b|| = z_p = 0.18 -> 0.20 <= r_b = 0.20 (on the boundary)
+    # defaults: epsilon 0.01, eta 0, ||delta_o|| = z_g = 0.12 -> 0.13 <= r_o = 0.20;
+    # ||delta_b|| = z_p = 0.18 -> 0.19 <= r_b = 0.20
     cfg = TransportConfig()
-    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_o()) == pytest.approx(0.14)
+    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_o()) == pytest.approx(0.13)
     assert covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.20)
-    assert not covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.13)
-    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_b()) == pytest.approx(0.20)
+    assert not covers(cfg.epsilon, 0.0, cfg.delta_o(), r=0.12)
+    assert coverage_bound(cfg.epsilon, 0.0, cfg.delta_b()) == pytest.approx(0.19)
     assert covers(0.02, 0.03, [0.0, 0.0, 0.15], r=0.20)  # boundary: 0.20 <= 0.20
 
 

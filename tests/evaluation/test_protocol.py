@@ -87,3 +87,33 @@ def test_videos_only_for_the_named_tasks(tmp_path):
     assert (tmp_path / by_task["butter"]["video"]).is_file()
     assert "video" not in by_task["tomato_sauce"]
     assert not (tmp_path / "videos" / "glovla" / "clean" / "tomato_sauce_00.gif").exists()
+
+
+def test_records_made_under_other_transport_defaults_are_run_again(tmp_path, monkeypatch):
+    """The policy id names only the overrides; a record made when a default differed (epsilon was
+    0.02 m before it became 0.01 m) must not count as done for today's config."""
+    from glovla.evaluation import protocol
+
+    calls = []
+
+    def fake_eval_job(job):
+        calls.append(job["init_index"])
+        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
+                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
+                "run": job["run"], "transport_config": job["transport_config"]}
+
+    monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
+    jobs = plan(["milk"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=64)
+    assert jobs[0]["transport_config"]["epsilon"] == 0.01 and jobs[0]["transport_config"]["rho_o"] == [0.0, 0.0]
+    evaluate(jobs, tmp_path, progress=False)
+    evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0, 1]  # the second call found both done
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    old = json.loads(lines[0])
+    old["transport_config"] = {**old["transport_config"], "epsilon": 0.02}  # made under the old default
+    older = json.loads(lines[1])
+    del older["transport_config"]  # made before records carried the config
+    (tmp_path / "records.jsonl").write_text(json.dumps(old) + "\n" + json.dumps(older) + "\n")
+    recs = evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0, 1, 0, 1]
+    assert [r["transport_config"]["epsilon"] for r in recs] == [0.01, 0.01]

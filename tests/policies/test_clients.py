@@ -585,7 +585,7 @@ def test_server_serves_a_small_vla_checkpoint_to_our_openpi_client(tmp_path):
     from glovla.policies.vla.model import ModelConfig, SmallVLA
 
     model = SmallVLA(ModelConfig(image_size=32, horizon=4, channels=(8, 8, 8, 8), feat_dim=16, hidden=32))
-    norm = {"state_mean": [0.0] * 8, "state_std": [1.0] * 8, "action_mean": [0.0] * 7, "action_std": [0.5] * 7}
+    norm = {"state_mean": [0.0] * 11, "state_std": [1.0] * 11, "action_mean": [0.0] * 7, "action_std": [0.5] * 7}
     save_checkpoint(tmp_path / "ck", model, norm, {"instructions": []})
     local = make_served_policy(f"vla:{tmp_path / 'ck'}")
     obs = _obs(h=64, w=64)

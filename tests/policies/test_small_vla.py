@@ -51,7 +51,7 @@ def test_tokenizer_is_stable_lowercase_and_padded():
 
 def test_model_maps_two_images_state_and_words_to_a_chunk():
     m = SmallVLA(ModelConfig(image_size=32, horizon=5))
-    out = m(torch.rand(2, 3, 32, 32), torch.rand(2, 3, 32, 32), torch.zeros(2, 8), torch.ones(2, 16, dtype=torch.long))
+    out = m(torch.rand(2, 3, 32, 32), torch.rand(2, 3, 32, 32), torch.zeros(2, 11), torch.ones(2, 16, dtype=torch.long))
     assert out.shape == (2, 5, 7)
     with pytest.raises(ValueError, match="multiple of 16"):
         ModelConfig(image_size=40)
@@ -137,9 +137,63 @@ def test_bad_checkpoints_fail_clearly(dataset, tmp_path):
     cfg_path.write_text(json.dumps(cfg))
     with pytest.raises(CheckpointError, match=r"tensor 'head.4.weight' has shape"):
         load_checkpoint(tmp_path / "c")
+    cfg["model"]["horizon"] = 4
+    cfg["model"]["state_features"] = "axis_angle"  # normalization stats are for 11 features
+    cfg_path.write_text(json.dumps(cfg))
+    with pytest.raises(CheckpointError, match="norm state_mean has 11 entries; the model .axis_angle"):
+        load_checkpoint(tmp_path / "c")
     cfg["format_version"] = 99
     cfg_path.write_text(json.dumps(cfg))
     with pytest.raises(CheckpointError, match="format_version 99"):
         load_checkpoint(tmp_path / "c")
     with pytest.raises(CheckpointError, match="not a small-VLA checkpoint"):
         load_checkpoint(tmp_path / "nothing")
+
+
+def test_rot6d_state_features_are_continuous_where_axis_angle_jumps():
+    """LIBERO's gripper points down: a rotation of ~pi. Two orientations 4 deg apart on either
+    side of pi have axis-angles ~6 apart; their 6D features stay close."""
+    from glovla.policies.vla.model import state_features
+    from glovla.sim.env import quat_to_axis_angle
+
+    def state(angle_deg):  # a rotation of angle_deg about a horizontal axis, as the simulator
+        u = np.array([0.707, 0.707, 0.0]) / np.linalg.norm([0.707, 0.707, 0.0])  # reports it: w >= 0
+        h = np.deg2rad(angle_deg) / 2
+        q = np.r_[np.sin(h) * u, np.cos(h)]  # xyzw
+        q = q if q[3] >= 0 else -q
+        return np.r_[0.1, 0.2, 0.3, quat_to_axis_angle(q), 0.04, -0.04]
+
+    a, b = state(178.0), state(182.0)  # 4 deg apart, on either side of pi
+    raw_a, raw_b = state_features(a, "axis_angle"), state_features(b, "axis_angle")
+    np.testing.assert_array_equal(raw_a, a.astype(np.float32))
+    assert np.abs(raw_a - raw_b).max() > 4.0  # the axis flips: (pi - d) u -> -(pi - d) u
+    r6_a, r6_b = state_features(a, "rot6d"), state_features(b, "rot6d")
+    assert r6_a.shape == (11,)
+    assert np.abs(r6_a - r6_b).max() < 0.1
+    # a literal rotation: +90 deg about z -> columns (0, 1, 0) and (-1, 0, 0)
+    f = state_features(np.array([[1.0, 2.0, 3.0, 0.0, 0.0, np.pi / 2, 0.01, 0.02]]), "rot6d")
+    np.testing.assert_allclose(f[0], [1, 2, 3, 0, 1, 0, -1, 0, 0, 0.01, 0.02], atol=1e-6)
+    with pytest.raises(ValueError, match="unknown state features"):
+        state_features(a, "euler")
+
+
+def test_checkpoint_configs_written_before_state_features_read_as_axis_angle():
+    old = ModelConfig(image_size=32).to_dict()
+    del old["state_features"]
+    assert ModelConfig.from_dict(old).state_features == "axis_angle"
+    assert ModelConfig().state_features == "rot6d"
+    assert SmallVLA(ModelConfig.from_dict(old)).state[0].in_features == 8
+    assert SmallVLA(ModelConfig(image_size=32)).state[0].in_features == 11
+
+
+def test_training_records_its_state_features_and_their_normalization(dataset, tmp_path):
+    for kind, dim in (("rot6d", 11), ("axis_angle", 8)):
+        train([dataset], tmp_path / kind, TrainConfig(steps=2, batch_size=4, horizon=4, state_features=kind),
+              progress=False)
+        model, cfg = load_checkpoint(tmp_path / kind)
+        assert model.cfg.state_features == kind and len(cfg["norm"]["state_mean"]) == dim
+        obs = {K.IMAGE: np.zeros((64, 64, 3), np.uint8), K.WRIST_IMAGE: np.zeros((64, 64, 3), np.uint8),
+               K.STATE: np.r_[0.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.04, -0.04], K.PROMPT: "x"}
+        assert SmallVLAPolicy(tmp_path / kind).infer(obs)["actions"].shape == (4, 7)
+    with pytest.raises(ValueError, match="state_features must be one of"):
+        TrainConfig(state_features="quat")

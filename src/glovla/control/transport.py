@@ -22,9 +22,11 @@ class TransportConfig:
 
     Defaults (chosen on our scripted demos, see the README): z_g = 0.12 m puts the grasp handoff in
     the middle of the demos' hover band above the object (the local grasp policy was brittle at
-    z_g = 0.10 m, the band's lower edge); z_p = 0.18 m carries tall objects clear of the basket rim.
+    z_g = 0.10 m, the band's lower edge); z_p = 0.18 m carries tall objects clear of the basket rim;
+    epsilon = 0.01 m hands off nearly at rest (at 0.02 m the arm still moved ~0.8 cm per step and
+    the grasp policy, which cannot see velocity, overshot: tomato sauce 3/10 -> 10/10 at 0.01 m).
     Both satisfy the coverage condition of Eq. 12 with eta = 0 for r_o = r_b = 0.20 m:
-    epsilon + z_g = 0.14 m and epsilon + z_p = 0.20 m.
+    epsilon + z_g = 0.13 m and epsilon + z_p = 0.19 m.
 
     Attributes:
         rho_o: horizontal grasp-approach offset from the object center, (x, y) m.
@@ -43,7 +45,7 @@ class TransportConfig:
     z_g: float = 0.12
     rho_b: tuple[float, float] = (0.0, 0.0)
     z_p: float = 0.18
-    epsilon: float = 0.02
+    epsilon: float = 0.01
     K_p: float = 1.0
     S: float = OSC_POS_SCALE_M
     N_app: int = 120

@@ -77,8 +77,11 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
     jobs = []
-    # the policy id names everything that changes behaviour, so records of other settings never mix
+    # the policy id names the spec and the overrides (for tables); the resolved transport config
+    # (every field, defaults included) decides whether an old record counts as done, so records
+    # made under other defaults are run again rather than mixed in
     policy_id = policy_spec + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
+    resolved = resolved_transport(transport)
     for task in tasks:
         task = get_task(task)
         n_init = task.suite_spec.num_init_states
@@ -92,8 +95,18 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                     jobs.append({"task": task.short_name, "scene": scene, "init_index": init, "run": r,
                                  "method": method, "policy": policy_spec, "policy_id": policy_id,
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
-                                 "transport": dict(transport or {})})
+                                 "transport": dict(transport or {}), "transport_config": resolved})
     return jobs
+
+
+def resolved_transport(overrides: dict | None) -> dict:
+    """Every field of the :class:`~glovla.control.transport.TransportConfig` an episode runs
+    with, as JSON values (tuples become lists), so that it compares equal after a round trip."""
+    from dataclasses import asdict
+
+    from glovla.control.transport import TransportConfig
+
+    return json.loads(json.dumps(asdict(TransportConfig(**(overrides or {})))))
 
 
 def eval_job(job: dict) -> dict:
@@ -127,6 +140,7 @@ def eval_job(job: dict) -> dict:
         write_gif(frames, Path(job["out_dir"]) / video, fps=20, every=2)
         rec["video"] = video
     rec["transport"] = job.get("transport", {})
+    rec["transport_config"] = job.get("transport_config") or resolved_transport(job.get("transport"))
     rec["run"] = job["run"]
     return rec
 
@@ -158,7 +172,11 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     def key(j):
         return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
-    todo = [j for j in jobs if key(j) not in done or done[key(j)].get("error")]
+    def finished(j):  # recorded without error, under the same resolved transport config
+        r = done.get(key(j))
+        return r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
+
+    todo = [j for j in jobs if not finished(j)]
     for rec in tqdm(run_jobs(eval_job, todo, workers=workers, backend=backend, address=address), total=len(todo), desc="eval", unit="ep",
                     disable=not progress):
         store.append(rec)

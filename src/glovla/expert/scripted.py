@@ -46,6 +46,11 @@ class ExpertConfig:
     tol_pregrasp_xy: float = 0.005
     finger_reach_m: float = 0.05  #: half-distance between open fingertips incl. pads, m
     max_grasp_width_m: float = 0.072  #: widest object extent the open gripper closes on, m
+    #: fit margin per side, (max_grasp_width_m - extent) / 2, below which a grasp is penalized by
+    #: the shortfall, m. Without it the expert turned the cream cheese box 22.5 deg beside a
+    #: neighbour (0.070 m across the fingers: it barely fits) instead of shifting its grasp along
+    #: the box; no learned policy fitted it through.
+    min_fit_margin_m: float = 0.005
     min_clearance_m: float = 0.03  #: fingertip clearance to neighbours below which the expert yaws
     k_rot: float = 0.6  #: gain holding the start orientation, a_rot = clip(k_rot * err / 0.5 rad)
     speed_range: tuple[float, float] = (0.7, 1.0)  #: cap on |a_xyz| per axis
@@ -198,7 +203,7 @@ class ScriptedExpert(BasePolicy):
 
     def _choose_yaw(self, obs) -> float:
         """Yaw change (rad, about world z) for the grasp: the fingers must fit across the object
-        and clear the neighbouring objects; prefer no rotation."""
+        with margin and clear the neighbouring objects; prefer no rotation, then no shift."""
         c = self.config
         t1, t2 = self.sim.fingertips()
         axis0 = (t2 - t1)[:2] / (np.linalg.norm((t2 - t1)[:2]) + 1e-9)
@@ -209,8 +214,10 @@ class ScriptedExpert(BasePolicy):
         for dpsi in np.deg2rad([0.0, 45.0, -45.0, 90.0, -90.0, 22.5, -22.5, 67.5, -67.5]):
             axis = _rot_z(dpsi)[:2, :2] @ axis0
             proj = corners @ axis
-            if proj.max() - proj.min() > c.max_grasp_width_m:
+            width = float(proj.max() - proj.min())
+            if width > c.max_grasp_width_m:
                 continue
+            tight = max(c.min_fit_margin_m - (c.max_grasp_width_m - width) / 2.0, 0.0)
             perp = np.array([-axis[1], axis[0]])
             along = (corners - center) @ perp  # object extent across the fingers' closing line
             for shift in (0.0, 0.01, -0.01, 0.02, -0.02, 0.03, -0.03):
@@ -219,7 +226,7 @@ class ScriptedExpert(BasePolicy):
                 grasp = center + shift * perp
                 tips = [grasp + s * c.finger_reach_m * axis for s in (-1.0, 1.0)]
                 clearance = min((_xy_box_distance(p, lo, hi) for p in tips for lo, hi in others), default=1.0)
-                score = min(clearance, c.min_clearance_m) - 1e-3 * abs(dpsi) - 0.05 * abs(shift)
+                score = min(clearance, c.min_clearance_m) - tight - 1e-3 * abs(dpsi) - 0.05 * abs(shift)
                 if score > best_score:
                     best, best_score, best_shift = float(dpsi), score, shift * perp
         self.yaw_change = best

@@ -55,10 +55,18 @@ def read_config(ckpt_dir) -> dict:
 def load_checkpoint(ckpt_dir):
     """Return ``(model, config_dict)``; the model is in eval mode on the CPU."""
     st = require("safetensors.torch")
-    from glovla.policies.vla.model import ModelConfig, SmallVLA
+    from glovla.policies.vla.model import STATE_FEATURES, ModelConfig, SmallVLA
 
     cfg = read_config(ckpt_dir)
-    model = SmallVLA(ModelConfig.from_dict(cfg["model"]))
+    mcfg = ModelConfig.from_dict(cfg["model"])
+    dims = {"state": STATE_FEATURES[mcfg.state_features], "action": mcfg.action_dim}
+    for part, dim in dims.items():
+        for stat in ("mean", "std"):
+            n = len(cfg["norm"].get(f"{part}_{stat}", []))
+            if n != dim:
+                raise CheckpointError(f"{ckpt_dir}: norm {part}_{stat} has {n} entries; the model "
+                                      f"({mcfg.state_features} state features) expects {dim}")
+    model = SmallVLA(mcfg)
     wpath = Path(ckpt_dir) / WEIGHTS
     if not wpath.is_file():
         raise CheckpointError(f"{ckpt_dir}: no {WEIGHTS}")

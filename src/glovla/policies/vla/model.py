@@ -1,7 +1,7 @@
 """The small VLA network.
 
-Inputs (batch B): agentview and wrist images (B, 3, S, S) float in [0, 1], the normalized 8D state
-(B, 8) and the instruction as hashed word ids (B, L) int64 (0 = padding). Output: a normalized
+Inputs (batch B): agentview and wrist images (B, 3, S, S) float in [0, 1], the normalized state
+features (B, D) of the 8D state (see :func:`state_features`) and the instruction as hashed word ids (B, L) int64 (0 = padding). Output: a normalized
 action chunk (B, H, 7).
 
 Architecture (about 1.4 M parameters at S = 64):
@@ -18,11 +18,53 @@ import re
 import zlib
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from glovla.extras import require
 
 torch = require("torch")
 nn = torch.nn
 F = torch.nn.functional
+
+
+#: How the 8D state (eef position 3 m, axis-angle 3 rad, fingers 2 m) enters the network, and the
+#: feature size D of each.
+STATE_FEATURES = {"axis_angle": 8, "rot6d": 11}
+
+
+def _axis_angle_to_matrix(aa: np.ndarray) -> np.ndarray:
+    """Rodrigues: (N, 3) axis-angle, rad -> (N, 3, 3) rotation matrices."""
+    theta = np.linalg.norm(aa, axis=1, keepdims=True)
+    k = aa / np.maximum(theta, 1e-12)
+    kx, ky, kz = k[:, 0], k[:, 1], k[:, 2]
+    zero = np.zeros_like(kx)
+    kmat = np.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero], axis=1).reshape(-1, 3, 3)
+    t = theta[:, :, None]
+    return np.eye(3)[None] + np.sin(t) * kmat + (1.0 - np.cos(t)) * (kmat @ kmat)
+
+
+def state_features(state, kind: str) -> np.ndarray:
+    """(N, 8) or (8,) state -> (N, D) or (D,) float32 network input (before normalization).
+
+    ``axis_angle``: the state as it is. ``rot6d``: position, the first two columns of the
+    orientation's rotation matrix (the continuous 6D representation of Zhou et al., CVPR 2019),
+    fingers. Axis-angle jumps where the rotation angle crosses pi, and LIBERO's downward-pointing
+    gripper sits about 2 deg from there (quaternion w ~ 0.02): a few degrees of yaw flip the sign
+    of two state entries (|jump| ~ 6), which put the place policy out of distribution after a
+    learned grasp had turned the hand.
+    """
+    if kind not in STATE_FEATURES:
+        raise ValueError(f"unknown state features {kind!r}; valid: {sorted(STATE_FEATURES)}")
+    x = np.asarray(state, dtype=np.float64)
+    single = x.ndim == 1
+    x = x.reshape(-1, x.shape[-1])
+    if x.shape[1] != 8:
+        raise ValueError(f"state must have 8 entries (pos 3, axis-angle 3, fingers 2), got {x.shape[1]}")
+    if kind == "rot6d":
+        r = _axis_angle_to_matrix(x[:, 3:6])
+        x = np.concatenate([x[:, :3], r[:, :, 0], r[:, :, 1], x[:, 6:8]], axis=1)
+    x = x.astype(np.float32)
+    return x[0] if single else x
 
 
 @dataclass(frozen=True)
@@ -31,7 +73,9 @@ class ModelConfig:
 
     image_size: int = 64  #: side of the square input images, pixels
     horizon: int = 10  #: H, actions per chunk
-    state_dim: int = 8
+    state_dim: int = 8  #: the raw state the policy receives
+    #: a :data:`STATE_FEATURES` key; checkpoints written before this field read as ``axis_angle``
+    state_features: str = "rot6d"
     action_dim: int = 7
     channels: tuple[int, ...] = (32, 64, 64, 64)
     feat_dim: int = 256  #: per-camera feature size
@@ -47,6 +91,8 @@ class ModelConfig:
             raise ValueError(f"horizon must be >= 1, got {self.horizon}")
         if len(self.channels) != 4:
             raise ValueError(f"channels must list 4 conv widths, got {self.channels}")
+        if self.state_features not in STATE_FEATURES:
+            raise ValueError(f"state_features must be one of {sorted(STATE_FEATURES)}, got {self.state_features!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -57,6 +103,7 @@ class ModelConfig:
     def from_dict(cls, d: dict) -> "ModelConfig":
         d = dict(d)
         d["channels"] = tuple(d["channels"])
+        d.setdefault("state_features", "axis_angle")  # written before the field existed
         return cls(**d)
 
 
@@ -104,7 +151,7 @@ class SmallVLA(nn.Module):
         self.embed = nn.Embedding(cfg.lang_buckets, cfg.lang_dim, padding_idx=0)
         self.agent = _Camera(cfg)
         self.wrist = _Camera(cfg)
-        self.state = nn.Sequential(nn.Linear(cfg.state_dim, 64), nn.ReLU())
+        self.state = nn.Sequential(nn.Linear(STATE_FEATURES[cfg.state_features], 64), nn.ReLU())
         self.head = nn.Sequential(
             nn.Linear(2 * cfg.feat_dim + 64 + cfg.lang_dim, cfg.hidden), nn.ReLU(),
             nn.Linear(cfg.hidden, cfg.hidden), nn.ReLU(),
@@ -117,7 +164,7 @@ class SmallVLA(nn.Module):
         return emb.sum(1) / mask.sum(1, keepdim=True).clamp(min=1.0)
 
     def forward(self, image, wrist, state, tokens):
-        """image, wrist (B, 3, S, S) in [0, 1]; state (B, 8) normalized; tokens (B, L) -> (B, H, 7)."""
+        """image, wrist (B, 3, S, S) in [0, 1]; state (B, D) normalized features; tokens (B, L) -> (B, H, 7)."""
         lang = self.language(tokens)
         z = torch.cat([self.agent(image, lang), self.wrist(wrist, lang), self.state(state), lang], dim=-1)
         return self.head(z).view(-1, self.cfg.horizon, self.cfg.action_dim)

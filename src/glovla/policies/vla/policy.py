@@ -10,7 +10,7 @@ from glovla import constants as K
 from glovla.extras import require
 from glovla.policies.base import BasePolicy
 from glovla.policies.vla.checkpoint import load_checkpoint
-from glovla.policies.vla.model import tokenize
+from glovla.policies.vla.model import state_features, tokenize
 
 torch = require("torch")
 
@@ -54,7 +54,7 @@ class SmallVLAPolicy(BasePolicy):
         if prompt not in self._tokens:
             m = self.model.cfg
             self._tokens[prompt] = torch.tensor([tokenize(prompt, m.lang_buckets, m.max_tokens)])
-        state = (np.asarray(obs[K.STATE], np.float32) - self._s_mean) / self._s_std
+        state = (state_features(obs[K.STATE], self.model.cfg.state_features) - self._s_mean) / self._s_std
         with torch.inference_mode():
             out = self.model(self._img(obs[K.IMAGE]), self._img(obs[K.WRIST_IMAGE]),
                              torch.from_numpy(state)[None], self._tokens[prompt])[0].numpy()

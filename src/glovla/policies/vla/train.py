@@ -26,7 +26,7 @@ from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
 from glovla.policies.vla.checkpoint import save_checkpoint
 from glovla.policies.vla.data import Episodes, load_episodes, normalization
-from glovla.policies.vla.model import ModelConfig, SmallVLA, tokenize
+from glovla.policies.vla.model import ModelConfig, SmallVLA, state_features, tokenize
 
 torch = require("torch")
 
@@ -48,11 +48,19 @@ class TrainConfig:
     ckpt_every: int = 500
     seed: int = 0
     threads: int = 0  #: torch threads (0 = leave torch's default)
+    #: how the state enters the network (:data:`~glovla.policies.vla.model.STATE_FEATURES`);
+    #: ``axis_angle`` reproduces checkpoints trained before ``rot6d`` existed
+    state_features: str = "rot6d"
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "horizon", "ckpt_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+        from glovla.policies.vla.model import STATE_FEATURES
+
+        if self.state_features not in STATE_FEATURES:
+            raise ValueError(f"TrainConfig.state_features must be one of {sorted(STATE_FEATURES)}, "
+                             f"got {self.state_features!r}")
 
 
 def _lr(cfg: TrainConfig, step: int) -> float:
@@ -153,9 +161,10 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     held_out = sorted({int(i) for i in hold_out_inits})
     ep = load_episodes(data_paths, hold_out_inits=held_out)
     load_s = time.perf_counter() - t_load
-    mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon)
-    norm = normalization(ep)
+    mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features)
     fp = _fingerprint(data_paths, ep)
+    ep.state = state_features(ep.state, mcfg.state_features)  # (N, D): what the network sees
+    norm = normalization(ep)
     torch.manual_seed(cfg.seed)
     model = SmallVLA(mcfg)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
