@@ -43,9 +43,7 @@ def test_a_close_neighbour_shifts_the_grasp_along_the_box_instead_of_turning_it(
 def test_without_the_fit_margin_the_box_is_turned_to_a_tight_fit():
     yaw, _ = _choose(ExpertConfig(min_fit_margin_m=0.0), _Boxes(*NEAR))
     assert yaw == pytest.approx(-22.5)
-    # the turned box is 0.070 m across the fingers: 0.001 m of the 0.072 m the expert allows per side
-    a = np.deg2rad(22.5)
-    assert 0.043 * np.cos(a) + 0.080 * np.sin(a) == pytest.approx(0.0703, abs=1e-3)
+    # turned, the box is 0.043 cos 22.5 + 0.080 sin 22.5 = 0.070 m across the fingers (limit 0.072)
 
 
 def test_a_far_neighbour_changes_nothing():

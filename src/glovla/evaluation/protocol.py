@@ -140,7 +140,7 @@ def eval_job(job: dict) -> dict:
         write_gif(frames, Path(job["out_dir"]) / video, fps=20, every=2)
         rec["video"] = video
     rec["transport"] = job.get("transport", {})
-    rec["transport_config"] = job.get("transport_config") or resolved_transport(job.get("transport"))
+    rec["transport_config"] = job["transport_config"]
     rec["run"] = job["run"]
     return rec
 

@@ -1,8 +1,8 @@
 """The small VLA network.
 
-Inputs (batch B): agentview and wrist images (B, 3, S, S) float in [0, 1], the normalized state
-features (B, D) of the 8D state (see :func:`state_features`) and the instruction as hashed word ids (B, L) int64 (0 = padding). Output: a normalized
-action chunk (B, H, 7).
+Inputs (batch B): agentview and wrist images (B, 3, S, S) float in [0, 1], the normalized features
+(B, D) of the 8D state (see :func:`state_features`) and the instruction as hashed word ids (B, L)
+int64 (0 = padding). Output: a normalized action chunk (B, H, 7).
 
 Architecture (about 1.4 M parameters at S = 64):
 - per camera, a 4-layer strided CNN (S -> S/16) whose third block is FiLM-modulated by the
