@@ -74,7 +74,15 @@ class ExpertConfig:
     tol_descend: float = 0.008
     tol_carry_xy: float = 0.015
     tol_place: float = 0.015
+    #: most steps the closed gripper waits before the lift; with ``close_settle_m`` > 0 the lift
+    #: starts earlier, once the fingers have settled
     close_steps: int = 12
+    #: the fingers count as settled (closed on the object) when neither finger joint moved more
+    #: than this in the last control step, m; then the lift starts at once. 0 disables it: the
+    #: expert waits the fixed ``close_steps`` (demos before 2026-12-15), which left ~8 identical
+    #: frames before the lift that a deterministic policy imitates by holding forever
+    close_settle_m: float = 2e-4
+    close_min_steps: int = 3  #: steps the gripper closes before settling is tested
     release_steps: int = 12
     phase_budget: int = 60  #: no phase may take more steps than this
 
@@ -157,6 +165,7 @@ class ScriptedExpert(BasePolicy):
         self._grasp_offset: float | None = None  # grip-site height above the object bottom at grasp
         self.grasp_shift = np.zeros(2)  # grasp point minus object center in xy, m
         self.yaw_change = 0.0  # gripper yaw change chosen for the grasp, rad
+        self._prev_fingers: np.ndarray | None = None  # finger joints at the last query, m
         self.phase_log: list[str] = []
 
     # -------------------------------------------------------------- geometry
@@ -250,6 +259,11 @@ class ScriptedExpert(BasePolicy):
             e = np.where(np.isnan(t), 0.0, t - eef)
             return float(np.linalg.norm(e[:2] if xy_only else e))
 
+        fingers = np.asarray(obs[K.GRIPPER_QPOS], dtype=float)
+        settled = (c.close_settle_m > 0 and self._prev_fingers is not None
+                   and float(np.max(np.abs(fingers - self._prev_fingers))) <= c.close_settle_m)
+        self._prev_fingers = fingers
+
         # Guards: advance the phase (possibly several in one step) before acting.
         while True:
             ph, n = self.phase, self.phase_steps
@@ -270,7 +284,7 @@ class ScriptedExpert(BasePolicy):
                 lo, _ = self.sim.object_bounds()
                 self._grasp_offset = float(eef[2] - lo[2])
                 nxt = "close"
-            elif ph == "close" and n >= c.close_steps:
+            elif ph == "close" and (n >= c.close_steps or (n >= c.close_min_steps and settled)):
                 nxt = "lift"
             elif ph == "lift" and (abs(tg["lift"][2] - eef[2]) < 0.02 or over):
                 nxt = "carry"
