@@ -187,10 +187,13 @@ def index_set(spec: str) -> list[int]:
 
 
 def cmd_train(args) -> int:
+    from glovla.policies.vla.augment import get_preset
     from glovla.policies.vla.train import TrainConfig, train
 
+    recipe = get_preset(args.augment).with_overrides(args.augment_set)
     cfg = TrainConfig(steps=args.steps, seed=args.seed, batch_size=args.batch_size, lr=args.lr,
-                      ckpt_every=args.ckpt_every, threads=args.threads, state_features=args.state_features)
+                      ckpt_every=args.ckpt_every, threads=args.threads, state_features=args.state_features,
+                      augment=recipe)
     summary = train(args.data, args.out, cfg, progress=not args.json,
                     hold_out_inits=index_set(args.hold_out_inits))
     if args.json:
@@ -201,6 +204,22 @@ def cmd_train(args) -> int:
               f"(resumed from {summary['resumed_from']}): {summary['s_per_step']:.3f} s/step, "
               f"final loss {summary['final_loss']:.4f}")
         print(f"checkpoint -> {summary['out']}   loss curve -> {summary['loss_png']}")
+    return 0
+
+
+def cmd_augment_preview(args) -> int:
+    from glovla.expert.recording import demo_names, open_demos
+    import numpy as np
+
+    from glovla.policies.vla.augment import get_preset, preview
+
+    recipe = get_preset(args.augment).with_overrides(args.augment_set)
+    with open_demos(args.data) as f:
+        g = f["data"][demo_names(f)[args.demo]]
+        t = g["obs/agentview_rgb"].shape[0]
+        steps = np.linspace(0, t - 1, args.frames).round().astype(int)
+        image, wrist = g["obs/agentview_rgb"][()][steps], g["obs/eye_in_hand_rgb"][()][steps]
+    print(preview(image, wrist, recipe, args.out, samples=args.samples, seed=args.seed))
     return 0
 
 
@@ -625,8 +644,23 @@ def build_parser() -> argparse.ArgumentParser:
                     help="official init states whose demos and clips are left out, e.g. 40-49 or 3,7")
     tr.add_argument("--state-features", choices=["rot6d", "axis_angle"], default="rot6d",
                     help="the state's orientation as the network sees it (axis_angle: as trained before rot6d)")
+    tr.add_argument("--augment", choices=["robust", "plain"], default="robust",
+                    help="image augmentation recipe (plain: random shift only, as trained before 2026-12-15)")
+    tr.add_argument("--augment-set", nargs="+", default=[], metavar="NAME=VALUE",
+                    help="override fields of the recipe, e.g. brightness=0.5,2 p_blur=0")
     tr.add_argument("--json", action="store_true")
     tr.set_defaults(fn=cmd_train)
+
+    ap = sub.add_parser("augment-preview", help="a PNG of a demo's frames as the training recipe shows them")
+    ap.add_argument("--data", required=True, help="an HDF5 demo or clip file")
+    ap.add_argument("--out", required=True, help="PNG path")
+    ap.add_argument("--augment", choices=["robust", "plain"], default="robust")
+    ap.add_argument("--augment-set", nargs="+", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--demo", type=int, default=0, help="which demo of the file (0 = first)")
+    ap.add_argument("--frames", type=int, default=3, help="frames, evenly spaced through the demo")
+    ap.add_argument("--samples", type=int, default=6, help="augmented draws per frame")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.set_defaults(fn=cmd_augment_preview)
     return p
 
 

@@ -197,3 +197,38 @@ def test_training_records_its_state_features_and_their_normalization(dataset, tm
         assert SmallVLAPolicy(tmp_path / kind).infer(obs)["actions"].shape == (4, 7)
     with pytest.raises(ValueError, match="state_features must be one of"):
         TrainConfig(state_features="quat")
+
+
+def test_the_augmentation_recipe_is_stored_in_the_checkpoint_and_reloaded(dataset, tmp_path):
+    from glovla.policies.vla.augment import PRESETS
+    from glovla.policies.vla.train import augment_config_of
+
+    recipe = PRESETS["robust"].with_overrides(["brightness=0.5,1.5"])
+    train([dataset], tmp_path / "r", TrainConfig(steps=2, batch_size=4, horizon=4, augment=recipe), progress=False)
+    assert augment_config_of(tmp_path / "r") == recipe
+    # resuming with another recipe is another run
+    with pytest.raises(ValueError, match="other data or training settings"):
+        train([dataset], tmp_path / "r", TrainConfig(steps=3, batch_size=4, horizon=4, augment=PRESETS["plain"]),
+              progress=False)
+    # a checkpoint from before the recipe had a name: shift only, by its shift_px
+    cfg_path = tmp_path / "r" / "config.json"
+    cfg = json.loads(cfg_path.read_text())
+    tc = cfg["train"]["train_config"]
+    del tc["augment"]
+    tc["shift_px"] = 3
+    cfg_path.write_text(json.dumps(cfg))
+    old = augment_config_of(tmp_path / "r")
+    assert old.shift_only and old.shift_px == 3
+
+
+def test_the_plain_recipe_reproduces_the_first_recipe_batches():
+    from glovla.policies.vla.augment import PRESETS, shift
+    from glovla.policies.vla.train import augment_batch, to_tensor_images
+
+    imgs = np.random.default_rng(3).integers(0, 255, (6, 32, 32, 3), dtype=np.uint8)
+    rng_a, rng_b = np.random.default_rng([0, 7]), np.random.default_rng([0, 7])
+    img, wri = augment_batch(imgs, imgs[::-1], rng_a, PRESETS["plain"])
+    torch.testing.assert_close(img, to_tensor_images(shift(imgs, rng_b, 4)))
+    torch.testing.assert_close(wri, to_tensor_images(shift(imgs[::-1], rng_b, 4)))
+    rob, _ = augment_batch(imgs, imgs, np.random.default_rng([0, 7]), PRESETS["robust"])
+    assert not torch.allclose(rob, img)

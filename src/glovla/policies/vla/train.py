@@ -3,7 +3,9 @@
     glovla train --data FILE... --out CKPT [--steps N] [--seed K] [--json]
 
 - L1 loss on normalized action chunks (H = 10), Adam, linear warm-up then cosine decay;
-- random-shift augmentation of both images (+-4 px, DrQ-style), the only regularizer;
+- image augmentation of both cameras, independently per image (:mod:`glovla.policies.vla.augment`):
+  the ``robust`` recipe by default (shift, rotation/zoom, textured occluders and overlays, wide
+  photometric jitter, blur, noise), ``plain`` for the first recipe (random shift +-4 px only);
 - a checkpoint (weights, optimizer, step, loss history) every ``ckpt_every`` steps and at the end,
   written atomically; rerunning the same command resumes from the last checkpoint;
 - the loss curve saved as ``loss.png`` beside the checkpoint.
@@ -17,14 +19,15 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
-from glovla.policies.vla.checkpoint import save_checkpoint
+from glovla.policies.vla.augment import PRESETS, AugmentConfig, augment, shift
+from glovla.policies.vla.checkpoint import read_config, save_checkpoint
 from glovla.policies.vla.data import Episodes, load_episodes, normalization
 from glovla.policies.vla.model import ModelConfig, SmallVLA, state_features, tokenize
 
@@ -43,7 +46,8 @@ class TrainConfig:
     lr: float = 3e-4
     warmup: int = 100
     weight_decay: float = 0.0
-    shift_px: int = 4
+    #: the image augmentation recipe (stored in the checkpoint's ``train.train_config.augment``)
+    augment: AugmentConfig = field(default_factory=lambda: PRESETS["robust"])
     horizon: int = 10
     ckpt_every: int = 500
     seed: int = 0
@@ -61,6 +65,23 @@ class TrainConfig:
         if self.state_features not in STATE_FEATURES:
             raise ValueError(f"TrainConfig.state_features must be one of {sorted(STATE_FEATURES)}, "
                              f"got {self.state_features!r}")
+        if not isinstance(self.augment, AugmentConfig):
+            raise TypeError(f"TrainConfig.augment must be an AugmentConfig, got {type(self.augment).__name__}")
+
+    def to_dict(self) -> dict:
+        """JSON-ready (tuples as lists), as stored in checkpoints and compared on resume."""
+        d = asdict(self)
+        d["augment"] = self.augment.to_dict()
+        return d
+
+
+def augment_config_of(ckpt_dir) -> AugmentConfig:
+    """The augmentation recipe a checkpoint was trained with. Checkpoints from before the recipe
+    had a name read as the first recipe: random shift only, by their ``shift_px``."""
+    tc = read_config(ckpt_dir).get("train", {}).get("train_config", {})
+    if "augment" in tc:
+        return AugmentConfig.from_dict(tc["augment"])
+    return AugmentConfig(shift_px=int(tc.get("shift_px", 4)))
 
 
 def _lr(cfg: TrainConfig, step: int) -> float:
@@ -79,19 +100,23 @@ def _fingerprint(paths, ep: Episodes) -> str:
     return h.hexdigest()[:16]
 
 
-def _shift(imgs: np.ndarray, rng: np.random.Generator, pad: int) -> np.ndarray:
-    """Random-shift augmentation: edge-pad by ``pad`` and crop back, per image. (B, S, S, 3) uint8."""
-    if pad <= 0:
-        return imgs
-    b, s = imgs.shape[0], imgs.shape[1]
-    padded = np.pad(imgs, ((0, 0), (pad, pad), (pad, pad), (0, 0)), mode="edge")
-    ox, oy = rng.integers(0, 2 * pad + 1, size=(2, b))
-    return np.stack([padded[i, oy[i]:oy[i] + s, ox[i]:ox[i] + s] for i in range(b)])
-
-
 def to_tensor_images(imgs: np.ndarray):
     """(B, S, S, 3) uint8 -> (B, 3, S, S) float32 in [0, 1]."""
     return torch.from_numpy(np.ascontiguousarray(imgs)).permute(0, 3, 1, 2).float().div_(255.0)
+
+
+def augment_batch(image: np.ndarray, wrist: np.ndarray, rng: np.random.Generator, recipe: AugmentConfig):
+    """Both cameras' (B, S, S, 3) uint8 images -> augmented (B, 3, S, S) float tensors in [0, 1].
+
+    The shift draws from ``rng`` first (so the ``plain`` recipe sees the batches of the first
+    recipe); the rest of the recipe draws from a torch generator seeded by ``rng``, per camera.
+    """
+    img = to_tensor_images(shift(image, rng, recipe.shift_px))
+    wri = to_tensor_images(shift(wrist, rng, recipe.shift_px))
+    if not recipe.shift_only:
+        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**62)))
+        img, wri = augment(img, gen, recipe), augment(wri, gen, recipe)
+    return img, wri
 
 
 def _save_optimizer(path: Path, opt) -> dict:
@@ -172,7 +197,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     state_path = out / TRAIN_STATE
     if state_path.is_file():  # resume
         st = json.loads(state_path.read_text())
-        if st["fingerprint"] != fp or st["train_config"] != asdict(cfg):
+        if st["fingerprint"] != fp or st["train_config"] != cfg.to_dict():
             raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
                              f"use a new --out or delete it")
         from glovla.policies.vla.checkpoint import load_checkpoint
@@ -189,12 +214,12 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     def checkpoint(step: int) -> None:
         info = {"step": step, "steps": cfg.steps, "data": [str(p) for p in data_paths],
                 "held_out_init_states": held_out, "samples": len(ep),
-                "instructions": ep.instructions, "train_config": asdict(cfg), "params": n_params,
+                "instructions": ep.instructions, "train_config": cfg.to_dict(), "params": n_params,
                 "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
                 "elapsed_s": round(elapsed, 1)}
         save_checkpoint(out, model, norm, info)
         groups = _save_optimizer(out / OPTIMIZER, opt)
-        write_json_atomic(state_path, {"step": step, "fingerprint": fp, "train_config": asdict(cfg),
+        write_json_atomic(state_path, {"step": step, "fingerprint": fp, "train_config": cfg.to_dict(),
                                        "optimizer": groups, "losses": losses, "elapsed_s": elapsed})
         _plot_loss(out / "loss.png", losses)
 
@@ -204,8 +229,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     for step in range(start, cfg.steps):
         rng = np.random.default_rng([cfg.seed, step])
         idx = rng.integers(0, len(ep), size=cfg.batch_size)
-        img = to_tensor_images(_shift(ep.image[idx], rng, cfg.shift_px))
-        wri = to_tensor_images(_shift(ep.wrist[idx], rng, cfg.shift_px))
+        img, wri = augment_batch(ep.image[idx], ep.wrist[idx], rng, cfg.augment)
         state = (torch.from_numpy(ep.state[idx]) - s_mean) / s_std
         target = (torch.from_numpy(ep.windows(idx, cfg.horizon)) - a_mean) / a_std
         for g in opt.param_groups:

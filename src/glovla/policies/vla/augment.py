@@ -1,0 +1,352 @@
+"""Training-time image augmentation for the small VLA: one recipe for FullVLA, grasp and place.
+
+The paper's local policies (pi0, pi0.5, GR00T) bring their visual robustness from large-scale
+pretraining; ours are trained from scratch on a few hundred scripted demos, so what robustness they
+have comes from here. The recipe randomizes, independently per image and per camera:
+
+- **geometry**: a random shift (edge-pad and crop, DrQ), then a small rotation and zoom;
+- **occluders**: rectangles filled with procedural textures (cut-outs, as in random erasing, but
+  textured so that they look like unknown objects rather than black holes);
+- **overlay**: a procedural texture blended over the whole image (SODA/SVEA-style random overlay,
+  with generated textures instead of a downloaded image set);
+- **photometry**: brightness, contrast, saturation, hue, gamma and a per-channel gain (tint), wide
+  enough to cover a much darker or brighter scene than LeRobot's or openpi's jitter does;
+- **sensor**: Gaussian blur and additive noise.
+
+Textures are generated from the same seeded generator (smooth value noise, stripes, checkers);
+nothing is read from disk. The simulator scenes used for evaluation (LIBERO-Challenge) play no
+part in these ranges.
+
+Images are (B, 3, S, S) float tensors in [0, 1]; every function returns a new tensor in [0, 1].
+The random shift stays the numpy code of the first recipe (:func:`shift`), so the ``plain`` preset
+reproduces checkpoints trained before this module existed batch for batch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from types import MappingProxyType
+
+import numpy as np
+
+from glovla.extras import require
+
+torch = require("torch")
+F = torch.nn.functional
+
+
+@dataclass(frozen=True)
+class AugmentConfig:
+    """One augmentation recipe. Ranges ``(low, high)`` are sampled per image; probabilities are per
+    image; a range of ``(1.0, 1.0)`` or a probability of 0 turns that part off.
+
+    Units: ``shift_px`` pixels (of the training image size), ``rotate_deg`` degrees, ``hue`` a
+    fraction of the hue circle, ``cutout_size`` and ``blur_sigma_px`` relative to / in pixels.
+    Brightness, gamma and zoom are sampled log-uniformly (a factor 2 darker is as likely as a
+    factor 2 brighter).
+    """
+
+    shift_px: int = 4  #: random shift: edge-pad by this many pixels and crop back
+    rotate_deg: float = 0.0  #: largest rotation, degrees (uniform in +-)
+    zoom: tuple[float, float] = (1.0, 1.0)  #: zoom factor range (> 1 magnifies)
+    p_cutout: float = 0.0  #: probability of each of ``cutout_max`` textured occluder slots
+    cutout_max: int = 2
+    cutout_size: tuple[float, float] = (0.1, 0.3)  #: occluder side / image side
+    p_overlay: float = 0.0  #: probability of a texture overlay
+    overlay_alpha: tuple[float, float] = (0.1, 0.4)  #: overlay weight x' = (1 - a) x + a tex
+    p_photometric: float = 0.0  #: probability that the photometric jitter below applies at all
+    brightness: tuple[float, float] = (1.0, 1.0)  #: multiplicative gain
+    contrast: tuple[float, float] = (1.0, 1.0)  #: around the image's mean gray
+    saturation: tuple[float, float] = (1.0, 1.0)  #: 0 = gray, 1 = unchanged
+    hue: float = 0.0  #: largest hue rotation, fraction of the circle (uniform in +-)
+    gamma: tuple[float, float] = (1.0, 1.0)  #: x' = x ** gamma
+    tint: float = 0.0  #: largest per-channel gain deviation (gain in 1 +- tint)
+    p_blur: float = 0.0
+    blur_sigma_px: tuple[float, float] = (0.4, 1.2)
+    noise_std: float = 0.0  #: largest std of additive Gaussian noise (uniform in [0, noise_std])
+
+    def __post_init__(self):
+        if self.shift_px < 0 or self.cutout_max < 0:
+            raise ValueError(f"shift_px and cutout_max must be >= 0, got {self.shift_px}, {self.cutout_max}")
+        for name in ("p_cutout", "p_overlay", "p_photometric", "p_blur"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"AugmentConfig.{name} must be a probability in [0, 1], got {p}")
+        for name in ("zoom", "cutout_size", "overlay_alpha", "brightness", "contrast", "saturation",
+                     "gamma", "blur_sigma_px"):
+            lo, hi = getattr(self, name)
+            if not (0.0 <= lo <= hi):
+                raise ValueError(f"AugmentConfig.{name} must be a range 0 <= low <= high, got {(lo, hi)}")
+        for name in ("zoom", "brightness", "gamma"):
+            if getattr(self, name)[0] <= 0.0:
+                raise ValueError(f"AugmentConfig.{name} is sampled log-uniformly: its low end must be > 0")
+        if self.overlay_alpha[1] > 1.0 or self.cutout_size[1] > 1.0:
+            raise ValueError("AugmentConfig.overlay_alpha and cutout_size must lie in [0, 1]")
+        for name in ("rotate_deg", "hue", "tint", "noise_std"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"AugmentConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+    @property
+    def shift_only(self) -> bool:
+        """True when nothing but the random shift is on (the first recipe)."""
+        return self == AugmentConfig(shift_px=self.shift_px)
+
+    def to_dict(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "AugmentConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown augmentation settings {unknown}; valid: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+    def with_overrides(self, pairs) -> "AugmentConfig":
+        """``["brightness=0.5,2", "p_blur=0"]`` -> a copy with those fields replaced."""
+        types = {f.name: f.type for f in fields(self)}
+        changes = {}
+        for pair in pairs:
+            name, sep, value = pair.partition("=")
+            if not sep or name not in types:
+                raise ValueError(f"augmentation override {pair!r}: expected NAME=VALUE with NAME one of {sorted(types)}")
+            cur = getattr(self, name)
+            try:
+                if isinstance(cur, tuple):
+                    parts = [float(v) for v in value.split(",")]
+                    if len(parts) != 2:
+                        raise ValueError
+                    changes[name] = tuple(parts)
+                else:
+                    changes[name] = type(cur)(value)
+            except ValueError:
+                want = "two numbers LOW,HIGH" if isinstance(cur, tuple) else type(cur).__name__
+                raise ValueError(f"augmentation override {pair!r}: {name} takes {want}") from None
+        return replace(self, **changes)
+
+
+#: The named recipes. ``plain`` is the first recipe (random shift only). ``robust`` adds the rest;
+#: its ranges start from the field's recipes (LIBERO's BC color jitter 0.3, openpi's crop + 5 deg
+#: rotation + brightness 0.3 / contrast 0.4 / saturation 0.5, random erasing, SODA overlays) and
+#: widen the photometric ones to a factor 2.5 in brightness either way and a 2x gamma.
+PRESETS = MappingProxyType({
+    "plain": AugmentConfig(),
+    "robust": AugmentConfig(
+        shift_px=4, rotate_deg=5.0, zoom=(0.92, 1.1),
+        p_cutout=0.35, cutout_max=2, cutout_size=(0.1, 0.3),
+        p_overlay=0.25, overlay_alpha=(0.1, 0.35),
+        p_photometric=0.9, brightness=(0.4, 2.5), contrast=(0.6, 1.5), saturation=(0.3, 1.7),
+        hue=0.08, gamma=(0.6, 1.7), tint=0.25,
+        p_blur=0.2, blur_sigma_px=(0.4, 1.2), noise_std=0.03,
+    ),
+})
+
+
+def get_preset(name: str) -> AugmentConfig:
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown augmentation recipe {name!r}; valid: {sorted(PRESETS)}") from None
+
+
+# ------------------------------------------------------------------------------ numpy: the shift
+def shift(imgs: np.ndarray, rng: np.random.Generator, pad: int) -> np.ndarray:
+    """Random-shift augmentation: edge-pad by ``pad`` and crop back, per image. (B, S, S, 3) uint8."""
+    if pad <= 0:
+        return imgs
+    b, s = imgs.shape[0], imgs.shape[1]
+    padded = np.pad(imgs, ((0, 0), (pad, pad), (pad, pad), (0, 0)), mode="edge")
+    ox, oy = rng.integers(0, 2 * pad + 1, size=(2, b))
+    return np.stack([padded[i, oy[i]:oy[i] + s, ox[i]:ox[i] + s] for i in range(b)])
+
+
+# ------------------------------------------------------------------------------ torch: the rest
+def _uniform(gen, n, lo, hi):
+    return lo + (hi - lo) * torch.rand(n, generator=gen)
+
+
+def _log_uniform(gen, n, lo, hi):
+    return torch.exp(_uniform(gen, n, math.log(lo), math.log(hi)))
+
+
+def procedural_textures(n: int, size: int, gen) -> "torch.Tensor":
+    """``n`` random textures (n, 3, size, size) in [0, 1]: smooth value noise, stripes or checkers
+    (a third each on average), with random colours, frequencies and orientations."""
+    ys, xs = torch.meshgrid(torch.linspace(0, 1, size), torch.linspace(0, 1, size), indexing="ij")
+    # value noise: a random 2..8 cell grid per texture, bilinearly upsampled
+    cells = int(torch.randint(2, 9, (1,), generator=gen))
+    noise = F.interpolate(torch.rand(n, 3, cells, cells, generator=gen), size=(size, size), mode="bilinear",
+                          align_corners=True)
+    # stripes and checkers between two random colours
+    theta = _uniform(gen, n, 0.0, math.pi)[:, None, None]
+    freq = _uniform(gen, n, 2.0, 12.0)[:, None, None]
+    phase = _uniform(gen, n, 0.0, 2 * math.pi)[:, None, None]
+    u = xs[None] * torch.cos(theta) + ys[None] * torch.sin(theta)
+    v = -xs[None] * torch.sin(theta) + ys[None] * torch.cos(theta)
+    stripes = 0.5 + 0.5 * torch.sin(2 * math.pi * freq * u + phase)
+    checker = (torch.sign(torch.sin(2 * math.pi * freq * u + phase) * torch.sin(2 * math.pi * freq * v)) + 1) / 2
+    c0, c1 = torch.rand(n, 3, 1, 1, generator=gen), torch.rand(n, 3, 1, 1, generator=gen)
+    kind = torch.randint(0, 3, (n,), generator=gen)[:, None, None, None]
+    two_tone = torch.where(kind == 1, stripes[:, None], checker[:, None])
+    tex = torch.where(kind == 0, noise, c0 + (c1 - c0) * two_tone)
+    return tex.clamp(0.0, 1.0)
+
+
+def _affine(x, gen, rotate_deg: float, zoom):
+    b = x.shape[0]
+    ang = _uniform(gen, b, -rotate_deg, rotate_deg) * (math.pi / 180.0)
+    z = _log_uniform(gen, b, *zoom)
+    cos, sin = torch.cos(ang) / z, torch.sin(ang) / z
+    theta = torch.stack([torch.stack([cos, -sin, torch.zeros(b)], 1), torch.stack([sin, cos, torch.zeros(b)], 1)], 1)
+    grid = F.affine_grid(theta, list(x.shape), align_corners=False)
+    return F.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
+
+
+def _cutout(x, gen, p: float, slots: int, side):
+    b, _, s, _ = x.shape
+    ys = torch.arange(s).view(1, s, 1)
+    xs = torch.arange(s).view(1, 1, s)
+    x = x.clone()
+    for _ in range(slots):
+        idx = torch.nonzero(torch.rand(b, generator=gen) < p).flatten()
+        n = len(idx)
+        if n == 0:
+            continue
+        h = (_uniform(gen, n, *side) * s).round().clamp(min=1)
+        w = (_uniform(gen, n, *side) * s).round().clamp(min=1)
+        y0 = (torch.rand(n, generator=gen) * (s - h + 1)).floor()
+        x0 = (torch.rand(n, generator=gen) * (s - w + 1)).floor()
+        m = ((ys >= y0.view(n, 1, 1)) & (ys < (y0 + h).view(n, 1, 1))
+             & (xs >= x0.view(n, 1, 1)) & (xs < (x0 + w).view(n, 1, 1)))
+        x[idx] = torch.where(m[:, None], procedural_textures(n, s, gen), x[idx])
+    return x
+
+
+def _overlay(x, gen, p: float, alpha):
+    b = x.shape[0]
+    idx = torch.nonzero(torch.rand(b, generator=gen) < p).flatten()
+    if len(idx) == 0:
+        return x
+    a = _uniform(gen, len(idx), *alpha).view(-1, 1, 1, 1)
+    x = x.clone()
+    x[idx] = (1.0 - a) * x[idx] + a * procedural_textures(len(idx), x.shape[-1], gen)
+    return x
+
+
+_GRAY = (0.299, 0.587, 0.114)  # ITU-R BT.601 luma weights
+_RGB2YIQ = ((0.299, 0.587, 0.114), (0.596, -0.274, -0.322), (0.211, -0.523, 0.312))
+
+
+def gray(x):
+    """(B, 3, S, S) -> (B, 1, S, S) luma."""
+    w = torch.tensor(_GRAY).view(1, 3, 1, 1)
+    return (x * w).sum(1, keepdim=True)
+
+
+def rotate_hue(x, turns):
+    """Rotate the hue of each image by ``turns`` (B,) of the circle, in YIQ space (luma kept)."""
+    t = torch.tensor(_RGB2YIQ)
+    ang = 2 * math.pi * turns
+    c, s = torch.cos(ang), torch.sin(ang)
+    rot = torch.zeros(len(turns), 3, 3)
+    rot[:, 0, 0] = 1.0
+    rot[:, 1, 1], rot[:, 1, 2], rot[:, 2, 1], rot[:, 2, 2] = c, -s, s, c
+    m = torch.linalg.inv(t) @ rot @ t  # (B, 3, 3)
+    return torch.einsum("bij,bjhw->bihw", m, x)
+
+
+def _photometric(x, gen, c: AugmentConfig):
+    b = x.shape[0]
+    on = torch.rand(b, generator=gen) < c.p_photometric
+    view = lambda v: torch.where(on, v, torch.ones_like(v)).view(b, 1, 1, 1)  # noqa: E731
+    y = x * view(_log_uniform(gen, b, *c.brightness))
+    mean = gray(y).mean(dim=(2, 3), keepdim=True)
+    y = (y - mean) * view(_uniform(gen, b, *c.contrast)) + mean
+    g = gray(y)
+    y = (g + (y - g) * view(_uniform(gen, b, *c.saturation))).clamp(0.0, 1.0)
+    if c.hue > 0:
+        y = rotate_hue(y, torch.where(on, _uniform(gen, b, -c.hue, c.hue), torch.zeros(b)))
+    y = y.clamp(1e-6, 1.0) ** view(_log_uniform(gen, b, *c.gamma))
+    gains = 1.0 + _uniform(gen, 3 * b, -c.tint, c.tint).view(b, 3, 1, 1)
+    y = y * torch.where(on.view(b, 1, 1, 1), gains, torch.ones_like(gains))
+    return y.clamp(0.0, 1.0)
+
+
+def _blur(x, gen, p: float, sigma):
+    b, ch, s, _ = x.shape
+    idx = torch.nonzero(torch.rand(b, generator=gen) < p).flatten()
+    n = len(idx)
+    if n == 0:
+        return x
+    sig = _uniform(gen, n, *sigma)
+    r = max(1, math.ceil(2 * sigma[1]))
+    k = torch.exp(-0.5 * (torch.arange(-r, r + 1).float()[None] / sig[:, None]) ** 2)
+    k = k / k.sum(1, keepdim=True)  # (n, 2r+1) separable Gaussian
+    k = k.repeat_interleave(ch, 0)  # one kernel per (image, channel)
+    y = F.pad(x[idx].reshape(1, n * ch, s, s), (r, r, r, r), mode="replicate")
+    y = F.conv2d(y, k.view(n * ch, 1, 1, -1), groups=n * ch)
+    y = F.conv2d(y, k.view(n * ch, 1, -1, 1), groups=n * ch).view(n, ch, s, s)
+    x = x.clone()
+    x[idx] = y
+    return x
+
+
+def augment(x, gen, c: AugmentConfig):
+    """Everything but the shift, in the order geometry, occluders, overlay, photometry, blur, noise.
+
+    Args:
+        x: (B, 3, S, S) float in [0, 1] (not modified).
+        gen: a seeded ``torch.Generator``; the same seed gives the same batch.
+        c: the recipe.
+    Returns:
+        (B, 3, S, S) float in [0, 1].
+    """
+    if c.rotate_deg > 0 or c.zoom != (1.0, 1.0):
+        x = _affine(x, gen, c.rotate_deg, c.zoom)
+    if c.p_cutout > 0 and c.cutout_max > 0:
+        x = _cutout(x, gen, c.p_cutout, c.cutout_max, c.cutout_size)
+    if c.p_overlay > 0:
+        x = _overlay(x, gen, c.p_overlay, c.overlay_alpha)
+    if c.p_photometric > 0:
+        x = _photometric(x, gen, c)
+    if c.p_blur > 0:
+        x = _blur(x, gen, c.p_blur, c.blur_sigma_px)
+    if c.noise_std > 0:
+        std = _uniform(gen, x.shape[0], 0.0, c.noise_std).view(-1, 1, 1, 1)
+        x = x + std * torch.randn(x.shape, generator=gen)
+    return x.clamp(0.0, 1.0)
+
+
+def preview(image: np.ndarray, wrist: np.ndarray, recipe: AugmentConfig, out_png, samples: int = 7,
+            seed: int = 0) -> str:
+    """Write a PNG grid: per row one frame, first column as recorded, then ``samples`` augmented
+    draws, agentview and wrist side by side. ``image``, ``wrist``: (N, S, S, 3) uint8."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from glovla.io import atomic_path
+    from glovla.policies.vla.train import augment_batch
+
+    n = len(image)
+    rng = np.random.default_rng(seed)
+    draws = [augment_batch(image, wrist, rng, recipe) for _ in range(samples)]
+    fig, axes = plt.subplots(n, 2 * (samples + 1), figsize=(1.1 * 2 * (samples + 1), 1.15 * n), squeeze=False)
+    for r in range(n):
+        cols = [(image[r], wrist[r])] + [tuple((d[k][r].permute(1, 2, 0).numpy() * 255).astype(np.uint8)
+                                                for k in (0, 1)) for d in draws]
+        for c, (a, w) in enumerate(cols):
+            for j, im in enumerate((a, w)):
+                ax = axes[r, 2 * c + j]
+                ax.imshow(im)
+                ax.set_xticks([])
+                ax.set_yticks([])
+                if r == 0:
+                    ax.set_title(("recorded" if c == 0 else f"draw {c}") + (" (wrist)" if j else ""), fontsize=6)
+    fig.tight_layout(pad=0.2)
+    with atomic_path(out_png, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return str(out_png)
