@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from glovla.parallel import crash_job, echo_job, run_jobs
+from glovla.parallel import crash_job, echo_job, group_batches, run_jobs
 
 
 def test_local_backend_runs_every_job_once():
@@ -19,6 +19,28 @@ def test_local_backend_runs_every_job_once():
     assert sorted(r["job"]["i"] for r in out) == list(range(5))
     assert all(r["pid"] != os.getpid() for r in out)  # spawned workers
     assert [r["job"]["i"] for r in run_jobs(echo_job, jobs, workers=1)] == list(range(5))  # in process, in order
+
+
+def test_grouped_jobs_run_in_one_worker_and_give_the_same_results():
+    jobs = [{"scene": s, "i": i, "sleep": 0.15} for s in ("a", "b", "c", "d") for i in range(3)]
+
+    def pids_per_scene(out):
+        return {s: len({r["pid"] for r in out if r["job"]["scene"] == s}) for s in "abcd"}
+
+    ungrouped = list(run_jobs(echo_job, jobs, workers=2))
+    assert max(pids_per_scene(ungrouped).values()) == 2  # dealt one by one, a scene spans both workers
+    out = list(run_jobs(echo_job, jobs, workers=2, group=lambda j: j["scene"]))
+    assert sorted(json.dumps(r["job"], sort_keys=True) for r in out) == sorted(json.dumps(j, sort_keys=True) for j in jobs)
+    assert pids_per_scene(out) == {s: 1 for s in "abcd"}  # one worker per scene
+    assert len({r["pid"] for r in out}) == 2  # and both workers had work
+
+
+def test_group_batches_keep_order_inside_cap_size_and_put_the_largest_first():
+    jobs = [{"g": g, "i": i} for g, n in (("x", 2), ("y", 5), ("z", 1)) for i in range(n)]
+    batches = group_batches(jobs, lambda j: j["g"], max_batch=3)
+    assert [[(j["g"], j["i"]) for j in b] for b in batches] == [
+        [("y", 0), ("y", 1), ("y", 2)], [("x", 0), ("x", 1)], [("y", 3), ("y", 4)], [("z", 0)]]
+    assert [len(b) for b in group_batches(jobs, lambda j: j["g"])] == [5, 2, 1]
 
 
 def test_a_dead_worker_is_an_error_not_a_hang():

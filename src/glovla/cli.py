@@ -292,13 +292,19 @@ def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.policies.factory import parse_spec
 
-    parse_spec(args.method, args.policy)  # fail fast on a bad spec
+    if len(args.method) != len(args.policy) or len(set(args.method)) != len(args.method):
+        raise ValueError(f"--method and --policy pair up: got methods {args.method} and {len(args.policy)} "
+                         f"policies (e.g. --method glovla fullvla --policy ckpt:DIR ckpt:DIR/full)")
+    for method, spec in zip(args.method, args.policy):
+        parse_spec(method, spec)  # fail fast on a bad spec
     scenes = _scenes_arg(args.suite, args.scenes)
     tasks = _tasks_arg(args.tasks)
-    size = _image_size_for(args.method, args.policy, args.image_size)
     transport = _transport_overrides(args.transport)
-    jobs = plan(tasks, args.runs, args.episodes, args.method, args.policy, args.seed, size,
-                scenes=scenes, transport=transport, first_run=args.first_run)
+    jobs = []  # several methods in one call share each (task, scene) build of a worker
+    for method, spec in zip(args.method, args.policy):
+        size = _image_size_for(method, spec, args.image_size)
+        jobs += plan(tasks, args.runs, args.episodes, method, spec, args.seed, size,
+                     scenes=scenes, transport=transport, first_run=args.first_run)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address)
     summary = summarize(records)
@@ -561,8 +567,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50)")
-    ev.add_argument("--method", choices=["glovla", "fullvla"], required=True)
-    ev.add_argument("--policy", required=True, help="ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
+    ev.add_argument("--method", nargs="+", choices=["glovla", "fullvla"], required=True,
+                    help="one or both; with both, --policy takes one spec each, in the same order")
+    ev.add_argument("--policy", nargs="+", required=True, help="one per --method: ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
                     "lerobot:PATH | oracle | expert, or grasp=SPEC,place=SPEC")
     ev.add_argument("--tasks", nargs="*")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per run")

@@ -63,8 +63,31 @@ def _die_with_parent(parent_pid: int) -> None:
 BACKENDS = ("local", "ray")
 
 
+def _call_batch(payload: str) -> str:
+    fn_path, jobs = json.loads(payload)
+    module, name = fn_path.rsplit(":", 1)
+    import importlib
+
+    fn = getattr(importlib.import_module(module), name)
+    return json.dumps([fn(job) for job in jobs])
+
+
+def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: int = 0) -> list[list[dict]]:
+    """Jobs with equal ``group(job)`` in one batch (first-seen order inside), batches of at most
+    ``max_batch`` jobs (0 = no limit), the largest first so that no worker idles at the end."""
+    buckets: dict = {}
+    for job in jobs:
+        buckets.setdefault(json.dumps(group(job), sort_keys=True), []).append(job)
+    batches = []
+    for bucket in buckets.values():
+        step = max_batch if max_batch > 0 else len(bucket)
+        batches.extend(bucket[i:i + step] for i in range(0, len(bucket), step))
+    return sorted(batches, key=len, reverse=True)  # stable: equal sizes keep their order
+
+
 def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1, backend: str = "local",
-             address: str | None = None) -> Iterator[dict]:
+             address: str | None = None, group: Callable[[dict], object] | None = None,
+             max_batch: int = 0) -> Iterator[dict]:
     """Run ``fn(job) -> dict`` over JSON-serializable ``jobs``; yield results as they finish.
 
     Args:
@@ -74,6 +97,11 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
             ``workers <= 1`` everything runs in this process, in order.
         backend: ``local`` or ``ray`` (extra ``ray``).
         address: Ray cluster address (``ray start --head`` prints it); ``None`` starts a local one.
+        group: with local workers, jobs with equal ``group(job)`` (JSON-comparable) run in one
+            worker, one after another (:func:`group_batches`), e.g. the episodes of one
+            (task, scene), so a worker builds each simulator scene once instead of every worker
+            building every scene; their results come back together when the batch ends.
+        max_batch: largest batch (0 = whole groups): bounds what a crash loses.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {list(BACKENDS)}")
@@ -93,10 +121,17 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
     # driver, the OOM killer) breaks the pool with an error instead of hanging it forever.
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
                              initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
-        futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
+        if group is None:
+            futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
+        else:
+            futures = [pool.submit(_call_batch, json.dumps([fn_path, batch]))
+                       for batch in group_batches(jobs, group, max_batch)]
         try:
             for fut in as_completed(futures):
-                yield json.loads(fut.result())
+                if group is None:
+                    yield json.loads(fut.result())
+                else:
+                    yield from json.loads(fut.result())
         except BrokenProcessPool as exc:
             raise RuntimeError(
                 "a worker process died (see its output above); results finished so far were returned, "
@@ -137,8 +172,12 @@ def _run_ray(fn, jobs: list[dict], workers: int, address: str | None) -> Iterato
 
 
 def echo_job(job: dict) -> dict:
-    """A job that returns itself with the worker's pid: checks that a backend runs and spreads work."""
+    """A job that returns itself with the worker's pid: checks that a backend runs and spreads work.
+    ``job["sleep"]`` (s, optional) makes it last that long."""
     import os
+    import time
+
+    time.sleep(float(job.get("sleep", 0.0)))
 
     return {"job": job, "pid": os.getpid()}
 

@@ -79,3 +79,21 @@ def test_eval_on_a_challenge_scene_records_the_suite(capsys, tmp_path):
     assert row["scene"] == "clutter-1" and row["episodes"] == 1
     (rec,) = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
     assert rec["suite"] == "libero_challenge" and rec["scene"] == "clutter-1" and rec["error"] is None
+
+
+@pytest.mark.sim
+def test_both_methods_in_one_eval_share_the_scene_and_record_each(capsys, tmp_path):
+    assert main(["eval", "--suite", "libero_challenge", "--scenes", "clutter-1", "--method", "glovla", "fullvla",
+                 "--policy", "oracle", "expert", "--tasks", "butter", "--runs", "1", "--episodes", "2",
+                 "--workers", "2", "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert sorted((r["method"], r["episodes"]) for r in out["rows"]) == [("fullvla", 2), ("glovla", 2)]
+    recs = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
+    assert sorted((r["method"], r["init_index"]) for r in recs) == [("fullvla", 0), ("fullvla", 1),
+                                                                    ("glovla", 0), ("glovla", 1)]
+    assert all(r["success"] for r in recs)  # privileged policies on an easy scene
+
+
+def test_methods_and_policies_must_pair_up(capsys, tmp_path):
+    assert main(["eval", "--method", "glovla", "fullvla", "--policy", "oracle", "--out", str(tmp_path)]) == 2
+    assert "pair up" in capsys.readouterr().err

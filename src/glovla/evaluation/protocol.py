@@ -152,13 +152,15 @@ def video_path(job: dict) -> str:
 
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
              backend: str = "local", address: str | None = None,
-             video_tasks: Sequence[str] | None = None) -> list[dict]:
+             video_tasks: Sequence[str] | None = None, max_batch: int = 20) -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
     ``videos``: record an agentview GIF for the first ``videos`` init states of each (task, scene);
     the same init states for both methods, so a report can show them side by side.
     ``video_tasks``: only for these tasks (short names; ``None``: every task). A video costs a
     render per step.
+    ``max_batch``: most episodes one worker runs back to back before their records are written
+    (episodes of one task and scene go to one worker; a crash loses at most this many per worker).
     """
     from tqdm import tqdm
 
@@ -177,8 +179,11 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
         return r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
 
     todo = [j for j in jobs if not finished(j)]
-    for rec in tqdm(run_jobs(eval_job, todo, workers=workers, backend=backend, address=address), total=len(todo), desc="eval", unit="ep",
-                    disable=not progress):
+    # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
+    # episodes, and with jobs dealt out one by one every worker built every scene
+    results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
+                       group=lambda j: [j["task"], j["scene"], j["image_size"]], max_batch=max_batch)
+    for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
         store.append(rec)
     latest = store.latest()
     return [latest[key(j)] for j in jobs if key(j) in latest]
