@@ -304,7 +304,7 @@ def cmd_eval(args) -> int:
     for method, spec in zip(args.method, args.policy):
         size = _image_size_for(method, spec, args.image_size)
         jobs += plan(tasks, args.runs, args.episodes, method, spec, args.seed, size,
-                     scenes=scenes, transport=transport, first_run=args.first_run)
+                     scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address)
     summary = summarize(records)
@@ -503,7 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="main job: FullVLA vs GloVLA, clean + challenge scenes, tables and report")
     d.add_argument("--tasks", nargs="*", help="LIBERO-Object tasks (default: alphabet_soup butter tomato_sauce)")
-    d.add_argument("--policies", default="libero_object", help="shipped policy set: libero_object | alphabet_soup")
+    d.add_argument("--policies", default="libero_object", help="shipped policy set: libero_object (robust recipe) | libero_object_plain (shift only)")
     d.add_argument("--scenes", nargs="*", help="'clean' and/or challenge scene ids (default: clean + one per type)")
     d.add_argument("--episodes", type=int, default=1, help="init states per task and scene, for both methods")
     d.add_argument("--workers", type=int, default=2)
@@ -581,6 +581,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
     ev.add_argument("--transport", nargs="*", metavar="NAME=VALUE",
                     help="transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150")
+    ev.add_argument("--corruption", default=None, metavar="NAME",
+                    help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
+                         "blur, noise, occlusion, shift): a validation set for training recipes that is not "
+                         "LIBERO-Challenge")
     ev.add_argument("--out", required=True)
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_eval)

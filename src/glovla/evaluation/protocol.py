@@ -71,16 +71,27 @@ class RecordStore:
 
 
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
-         scenes=(None,), transport: dict | None = None, first_run: int = 0) -> list[dict]:
+         scenes=(None,), transport: dict | None = None, first_run: int = 0,
+         corruption: str | None = None) -> list[dict]:
     """Episode jobs: per task and scene, runs ``first_run`` .. ``first_run + runs - 1`` of
-    ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``)."""
+    ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``).
+
+    ``corruption``: a :data:`~glovla.evaluation.corruptions.CORRUPTIONS` name the policies see
+    their images through (a validation set for training recipes); it joins the policy id."""
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
+    if corruption is not None:
+        from glovla.evaluation.corruptions import CORRUPTIONS
+
+        if corruption not in CORRUPTIONS:
+            raise ValueError(f"unknown corruption {corruption!r}; valid: {', '.join(CORRUPTIONS)}")
     jobs = []
     # the policy id names the spec and the overrides (for tables); the resolved transport config
     # (every field, defaults included) decides whether an old record counts as done, so records
     # made under other defaults are run again rather than mixed in
     policy_id = policy_spec + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
+    if corruption is not None:
+        policy_id += f"|corruption={corruption}"
     resolved = resolved_transport(transport)
     for task in tasks:
         task = get_task(task)
@@ -95,7 +106,8 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                     jobs.append({"task": task.short_name, "scene": scene, "init_index": init, "run": r,
                                  "method": method, "policy": policy_spec, "policy_id": policy_id,
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
-                                 "transport": dict(transport or {}), "transport_config": resolved})
+                                 "transport": dict(transport or {}), "transport_config": resolved,
+                                 "corruption": corruption})
     return jobs
 
 
@@ -126,6 +138,10 @@ def eval_job(job: dict) -> dict:
         return {"suite": suite_of(job["scene"]), "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
                 "seed": job["seed"], "method": job["method"], "policy_id": job["policy_id"], "success": False,
                 "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
+    if job.get("corruption"):
+        from glovla.evaluation.corruptions import CorruptedView
+
+        policies = {role: CorruptedView(p, job["corruption"]) for role, p in policies.items()}
     from glovla.control.transport import TransportConfig
 
     video = job.get("video")  # path relative to the output directory, or None
@@ -142,6 +158,8 @@ def eval_job(job: dict) -> dict:
     rec["transport"] = job.get("transport", {})
     rec["transport_config"] = job["transport_config"]
     rec["run"] = job["run"]
+    if job.get("corruption"):
+        rec["corruption"] = job["corruption"]
     return rec
 
 
