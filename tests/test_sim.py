@@ -81,21 +81,3 @@ def test_bad_inputs_are_clear_errors_and_never_reach_mujoco(sim):
             sim.step(bad)
     np.testing.assert_array_equal(sim.get_state(), state)
     assert sim.t == 0
-
-
-@pytest.mark.parametrize("scene", [None, "visual-shift-4", "illumination-4"])
-def test_the_fitted_offscreen_buffer_renders_the_same_pixels(sim, scene):
-    """LiberoSim shrinks robosuite's 640 x 480 offscreen buffer to S x S; the frames must equal
-    those rendered through the full-size buffer (a retextured and a relit scene included)."""
-    sim.reset("ketchup", 0, scene=scene)
-    ctx = sim.raw_env.env.sim._render_context_offscreen
-    assert (ctx.con.offWidth, ctx.con.offHeight) == (64, 64)
-    fitted = [sim.render(c) for c in (sim.config.agentview_camera, sim.config.wrist_camera)]
-    ctx.update_offscreen_size(640, 480)
-    try:
-        full = [sim.render(c) for c in (sim.config.agentview_camera, sim.config.wrist_camera)]
-    finally:
-        ctx.update_offscreen_size(64, 64)
-    for a, b in zip(fitted, full):
-        assert a.shape == (64, 64, 3) and a.std() > 5  # a real picture
-        np.testing.assert_array_equal(a, b)

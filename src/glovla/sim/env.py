@@ -231,7 +231,6 @@ class LiberoSim:
         _register_close_at_exit()
         self._env.reset()
         inner = self._env.env
-        self._fit_offscreen_buffer(size)
         self._object_box = _BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
         self._basket_box = _BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
         self._other_boxes = {
@@ -433,14 +432,6 @@ class LiberoSim:
     def joint_pos(self) -> np.ndarray:
         robot = self.raw_env.env.robots[0]
         return np.asarray(self.raw_env.env.sim.data.qpos[robot._ref_joint_pos_indexes], dtype=np.float64).copy()
-
-    def _fit_offscreen_buffer(self, size: int) -> None:
-        """Shrink robosuite's offscreen framebuffer (640 x 480 by default) to the S x S frames we
-        read. Same pixels (the viewport is S x S either way; tested bit-identical), less buffer to
-        clear and resolve per frame."""
-        ctx = getattr(self._env.env.sim, "_render_context_offscreen", None)
-        if ctx is not None and (ctx.con.offWidth, ctx.con.offHeight) != (size, size):
-            ctx.update_offscreen_size(size, size)
 
     def render(self, camera: str) -> np.ndarray:
         """One RGB frame, (S, S, 3) uint8, rotated 180 deg as in openpi's LIBERO example."""
