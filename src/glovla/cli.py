@@ -288,6 +288,10 @@ def _scenes_arg(suite: str, values) -> list:
     return _challenge_scenes(values)
 
 
+#: exit status of a long job (eval) that ran but recorded errors for some episodes (usage errors: 2)
+EXIT_EPISODE_ERRORS = 3
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.policies.factory import parse_spec
@@ -311,9 +315,10 @@ def cmd_eval(args) -> int:
     from glovla.io import write_json_atomic
 
     write_json_atomic(Path(args.out) / "summary.json", summary)
+    errs = [r for r in records if r.get("error")]
     if args.json:
         _print_json(summary)
-        return 0
+        return EXIT_EPISODE_ERRORS if errs else 0
     print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} {'episodes':>9} {'errors':>7} "
           f"{'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
     for r in summary["rows"]:
@@ -323,10 +328,13 @@ def cmd_eval(args) -> int:
         pt = f"{r['policy_time_s']:.2f}" if r["policy_time_s"] is not None else "-"
         w = f"{r['wall_s']:.1f}" if r["wall_s"] is not None else "-"
         print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} {r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
-    errs = [r for r in records if r.get("error")]
     if errs:
         print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); first: {errs[0]['error']}")
     print(f"records -> {Path(args.out) / 'records.jsonl'}")
+    if errs:
+        print(f"glovla: {len(errs)} of {len(jobs)} episodes ended in an error (exit {EXIT_EPISODE_ERRORS})",
+              file=sys.stderr)
+        return EXIT_EPISODE_ERRORS
     return 0
 
 

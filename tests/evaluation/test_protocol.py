@@ -35,6 +35,10 @@ def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):
     latest = s.latest()
     assert len(latest) == 2
     assert latest[("libero_object", None, "milk", 0, "glovla", "p")]["success"] is True
+    # the rerun's record after the torn line is kept, not glued to it
+    s.append({**base, "init_index": 2, "success": True, "error": None})
+    s.append({**base, "init_index": 3, "success": False, "error": None})
+    assert sorted(k[3] for k in s.latest()) == [0, 1, 2, 3]
 
 
 def test_summary_is_mean_and_sample_std_over_runs_and_errors_are_apart():

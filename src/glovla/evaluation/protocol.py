@@ -64,8 +64,14 @@ class RecordStore:
 
     def append(self, record: dict) -> None:
         line = json.dumps(record, sort_keys=True) + "\n"
-        with open(self.path, "a", encoding="utf-8") as fh:
-            fh.write(line)
+        with open(self.path, "a+b") as fh:
+            # after a crash mid-write the file ends in a torn line: end it first, or this record
+            # would be glued to it and lost with it on the next load
+            if fh.seek(0, os.SEEK_END) > 0:
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":
+                    line = "\n" + line
+            fh.write(line.encode("utf-8"))
             fh.flush()
             os.fsync(fh.fileno())
 
@@ -80,6 +86,8 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     their images through (a validation set for training recipes); it joins the policy id."""
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
+    if runs < 1 or episodes < 1:
+        raise ValueError(f"--runs and --episodes must be >= 1, got {runs} and {episodes}")
     if corruption is not None:
         from glovla.evaluation.corruptions import CORRUPTIONS
 
