@@ -232,3 +232,22 @@ def test_the_plain_recipe_reproduces_the_first_recipe_batches():
     torch.testing.assert_close(wri, to_tensor_images(shift(imgs[::-1], rng_b, 4)))
     rob, _ = augment_batch(imgs, imgs, np.random.default_rng([0, 7]), PRESETS["robust"])
     assert not torch.allclose(rob, img)
+
+
+def test_instance_image_norm_is_blind_to_global_gain_and_offset():
+    torch.manual_seed(0)
+    img, wri = torch.rand(2, 3, 32, 32) * 0.5 + 0.2, torch.rand(2, 3, 32, 32) * 0.5 + 0.2
+    args = (torch.zeros(2, 11), torch.ones(2, 16, dtype=torch.long))
+    inst = SmallVLA(ModelConfig(image_size=32, horizon=3, image_norm="instance")).eval()
+    aff = SmallVLA(ModelConfig(image_size=32, horizon=3)).eval()
+    gain = torch.tensor([1.6, 1.2, 0.7]).view(1, 3, 1, 1)  # a brighter, warmer light
+    with torch.no_grad():
+        torch.testing.assert_close(inst(img * gain + 0.05, wri * 0.5, *args), inst(img, wri, *args),
+                                   rtol=1e-4, atol=1e-4)
+        assert (aff(img * gain + 0.05, wri * 0.5, *args) - aff(img, wri, *args)).abs().max() > 1e-3
+    assert ModelConfig.from_dict({**aff.cfg.to_dict(), "image_norm": "instance"}).image_norm == "instance"
+    legacy = aff.cfg.to_dict()
+    del legacy["image_norm"]
+    assert ModelConfig.from_dict(legacy).image_norm == "affine"  # checkpoints before the field
+    with pytest.raises(ValueError, match="image_norm"):
+        ModelConfig(image_norm="batch")

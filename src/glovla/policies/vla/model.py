@@ -67,6 +67,10 @@ def state_features(state, kind: str) -> np.ndarray:
     return x[0] if single else x
 
 
+#: Input normalizations of the camera images (see :attr:`ModelConfig.image_norm`).
+IMAGE_NORMS = ("affine", "instance")
+
+
 @dataclass(frozen=True)
 class ModelConfig:
     """Hyper-parameters of :class:`SmallVLA` (they travel with the checkpoint)."""
@@ -83,6 +87,10 @@ class ModelConfig:
     lang_dim: int = 64
     max_tokens: int = 16
     hidden: int = 512
+    #: how each image enters its CNN: ``affine`` maps [0, 1] to [-1, 1] (all checkpoints before
+    #: this field); ``instance`` standardizes each image per channel (mean 0, std 1), which makes
+    #: the network blind to a global per-channel gain and offset (brightness, tint, contrast)
+    image_norm: str = "affine"
 
     def __post_init__(self):
         if self.image_size % 16 != 0 or self.image_size < 32:
@@ -93,6 +101,8 @@ class ModelConfig:
             raise ValueError(f"channels must list 4 conv widths, got {self.channels}")
         if self.state_features not in STATE_FEATURES:
             raise ValueError(f"state_features must be one of {sorted(STATE_FEATURES)}, got {self.state_features!r}")
+        if self.image_norm not in IMAGE_NORMS:
+            raise ValueError(f"image_norm must be one of {list(IMAGE_NORMS)}, got {self.image_norm!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -127,12 +137,17 @@ class _Camera(nn.Module):
             nn.Conv2d(c[2], c[3], 3, stride=2, padding=1),
         ])
         self.norms = nn.ModuleList([nn.GroupNorm(8, w) for w in c])
+        self.image_norm = cfg.image_norm
         self.film = nn.Linear(cfg.lang_dim, 2 * c[2])
         side = cfg.image_size // 16
         self.proj = nn.Linear(c[3] * side * side, cfg.feat_dim)
 
     def forward(self, img, lang):
-        x = img * 2.0 - 1.0
+        if self.image_norm == "instance":
+            mean = img.mean(dim=(2, 3), keepdim=True)
+            x = (img - mean) / img.std(dim=(2, 3), keepdim=True).clamp(min=1e-3)
+        else:
+            x = img * 2.0 - 1.0
         for i, (conv, norm) in enumerate(zip(self.convs, self.norms)):
             x = norm(conv(x))
             if i == 2:  # FiLM: x * (1 + gamma) + beta, from the instruction

@@ -55,6 +55,8 @@ class TrainConfig:
     #: how the state enters the network (:data:`~glovla.policies.vla.model.STATE_FEATURES`);
     #: ``axis_angle`` reproduces checkpoints trained before ``rot6d`` existed
     state_features: str = "rot6d"
+    #: :attr:`~glovla.policies.vla.model.ModelConfig.image_norm` of the trained network
+    image_norm: str = "affine"
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "horizon", "ckpt_every"):
@@ -186,7 +188,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     held_out = sorted({int(i) for i in hold_out_inits})
     ep = load_episodes(data_paths, hold_out_inits=held_out)
     load_s = time.perf_counter() - t_load
-    mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features)
+    mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
+                       image_norm=cfg.image_norm)
     fp = _fingerprint(data_paths, ep)
     ep.state = state_features(ep.state, mcfg.state_features)  # (N, D): what the network sees
     norm = normalization(ep)
