@@ -193,7 +193,7 @@ def cmd_train(args) -> int:
     recipe = get_preset(args.augment).with_overrides(args.augment_set)
     cfg = TrainConfig(steps=args.steps, seed=args.seed, batch_size=args.batch_size, lr=args.lr,
                       ckpt_every=args.ckpt_every, threads=args.threads, state_features=args.state_features,
-                      augment=recipe, image_norm=args.image_norm)
+                      augment=recipe, image_norm=args.image_norm, cameras=tuple(args.cameras))
     summary = train(args.data, args.out, cfg, progress=not args.json,
                     hold_out_inits=index_set(args.hold_out_inits))
     if args.json:
@@ -669,6 +669,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="override fields of the recipe, e.g. brightness=0.5,2 p_blur=0")
     tr.add_argument("--image-norm", choices=["affine", "instance"], default="affine",
                     help="image input normalization (instance: per-image, per-channel standardization)")
+    tr.add_argument("--cameras", nargs="+", choices=["agentview", "wrist"], default=["agentview", "wrist"],
+                    help="cameras the network looks at (wrist: the wrist-only variant)")
     tr.add_argument("--json", action="store_true")
     tr.set_defaults(fn=cmd_train)
 

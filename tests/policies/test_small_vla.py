@@ -251,3 +251,18 @@ def test_instance_image_norm_is_blind_to_global_gain_and_offset():
     assert ModelConfig.from_dict(legacy).image_norm == "affine"  # checkpoints before the field
     with pytest.raises(ValueError, match="image_norm"):
         ModelConfig(image_norm="batch")
+
+
+def test_a_wrist_only_network_ignores_the_agentview(dataset, tmp_path):
+    m = SmallVLA(ModelConfig(image_size=32, horizon=3, cameras=("wrist",))).eval()
+    assert not hasattr(m, "agent")
+    args = (torch.zeros(1, 11), torch.ones(1, 16, dtype=torch.long))
+    wri = torch.rand(1, 3, 32, 32)
+    with torch.no_grad():
+        torch.testing.assert_close(m(torch.zeros(1, 3, 32, 32), wri, *args), m(torch.rand(1, 3, 32, 32), wri, *args))
+        assert (m(torch.zeros(1, 3, 32, 32), torch.rand(1, 3, 32, 32), *args) - m(torch.zeros(1, 3, 32, 32), wri, *args)).abs().max() > 1e-4
+    train([dataset], tmp_path / "w", TrainConfig(steps=2, batch_size=4, horizon=4, cameras=("wrist",)), progress=False)
+    loaded, cfg = load_checkpoint(tmp_path / "w")
+    assert loaded.cfg.cameras == ("wrist",) and cfg["model"]["cameras"] == ["wrist"]
+    with pytest.raises(ValueError, match="cameras"):
+        ModelConfig(cameras=("front",))

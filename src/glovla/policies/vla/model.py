@@ -69,6 +69,8 @@ def state_features(state, kind: str) -> np.ndarray:
 
 #: Input normalizations of the camera images (see :attr:`ModelConfig.image_norm`).
 IMAGE_NORMS = ("affine", "instance")
+#: The two cameras, in the order of the network's feature vector.
+CAMERAS = ("agentview", "wrist")
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,10 @@ class ModelConfig:
     #: this field); ``instance`` standardizes each image per channel (mean 0, std 1), which makes
     #: the network blind to a global per-channel gain and offset (brightness, tint, contrast)
     image_norm: str = "affine"
+    #: cameras the network looks at, a subset of ``("agentview", "wrist")``; ``("wrist",)`` is the
+    #: wrist-only variant for local policies (the wrist camera moves with the hand, not with a
+    #: shifted scene camera). The policy interface still carries both images.
+    cameras: tuple[str, ...] = ("agentview", "wrist")
 
     def __post_init__(self):
         if self.image_size % 16 != 0 or self.image_size < 32:
@@ -101,18 +107,22 @@ class ModelConfig:
             raise ValueError(f"channels must list 4 conv widths, got {self.channels}")
         if self.state_features not in STATE_FEATURES:
             raise ValueError(f"state_features must be one of {sorted(STATE_FEATURES)}, got {self.state_features!r}")
+        if not self.cameras or len(set(self.cameras)) != len(self.cameras) or not set(self.cameras) <= set(CAMERAS):
+            raise ValueError(f"cameras must be a non-empty subset of {list(CAMERAS)}, got {self.cameras!r}")
         if self.image_norm not in IMAGE_NORMS:
             raise ValueError(f"image_norm must be one of {list(IMAGE_NORMS)}, got {self.image_norm!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["channels"] = list(self.channels)
+        d["cameras"] = list(self.cameras)
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelConfig":
         d = dict(d)
         d["channels"] = tuple(d["channels"])
+        d["cameras"] = tuple(d.get("cameras", CAMERAS))
         d.setdefault("state_features", "axis_angle")  # written before the field existed
         return cls(**d)
 
@@ -164,11 +174,14 @@ class SmallVLA(nn.Module):
         super().__init__()
         self.cfg = cfg
         self.embed = nn.Embedding(cfg.lang_buckets, cfg.lang_dim, padding_idx=0)
-        self.agent = _Camera(cfg)
-        self.wrist = _Camera(cfg)
+        # attribute names kept from the two-camera network, so older weights load unchanged
+        if "agentview" in cfg.cameras:
+            self.agent = _Camera(cfg)
+        if "wrist" in cfg.cameras:
+            self.wrist = _Camera(cfg)
         self.state = nn.Sequential(nn.Linear(STATE_FEATURES[cfg.state_features], 64), nn.ReLU())
         self.head = nn.Sequential(
-            nn.Linear(2 * cfg.feat_dim + 64 + cfg.lang_dim, cfg.hidden), nn.ReLU(),
+            nn.Linear(len(cfg.cameras) * cfg.feat_dim + 64 + cfg.lang_dim, cfg.hidden), nn.ReLU(),
             nn.Linear(cfg.hidden, cfg.hidden), nn.ReLU(),
             nn.Linear(cfg.hidden, cfg.horizon * cfg.action_dim),
         )
@@ -181,5 +194,8 @@ class SmallVLA(nn.Module):
     def forward(self, image, wrist, state, tokens):
         """image, wrist (B, 3, S, S) in [0, 1]; state (B, D) normalized features; tokens (B, L) -> (B, H, 7)."""
         lang = self.language(tokens)
-        z = torch.cat([self.agent(image, lang), self.wrist(wrist, lang), self.state(state), lang], dim=-1)
+        views = {"agentview": image, "wrist": wrist}
+        branch = {"agentview": "agent", "wrist": "wrist"}
+        feats = [getattr(self, branch[c])(views[c], lang) for c in self.cfg.cameras]
+        z = torch.cat([*feats, self.state(state), lang], dim=-1)
         return self.head(z).view(-1, self.cfg.horizon, self.cfg.action_dim)

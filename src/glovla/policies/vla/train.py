@@ -57,6 +57,8 @@ class TrainConfig:
     state_features: str = "rot6d"
     #: :attr:`~glovla.policies.vla.model.ModelConfig.image_norm` of the trained network
     image_norm: str = "affine"
+    #: :attr:`~glovla.policies.vla.model.ModelConfig.cameras` of the trained network
+    cameras: tuple[str, ...] = ("agentview", "wrist")
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "horizon", "ckpt_every"):
@@ -74,6 +76,7 @@ class TrainConfig:
         """JSON-ready (tuples as lists), as stored in checkpoints and compared on resume."""
         d = asdict(self)
         d["augment"] = self.augment.to_dict()
+        d["cameras"] = list(self.cameras)
         return d
 
 
@@ -189,7 +192,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     ep = load_episodes(data_paths, hold_out_inits=held_out)
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
-                       image_norm=cfg.image_norm)
+                       image_norm=cfg.image_norm, cameras=tuple(cfg.cameras))
     fp = _fingerprint(data_paths, ep)
     ep.state = state_features(ep.state, mcfg.state_features)  # (N, D): what the network sees
     norm = normalization(ep)
