@@ -104,7 +104,8 @@ def test_records_made_under_other_transport_defaults_are_run_again(tmp_path, mon
         calls.append(job["init_index"])
         return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
                 "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
-                "run": job["run"], "transport_config": job["transport_config"]}
+                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
+                "image_size": job["image_size"]}
 
     monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
     jobs = plan(["milk"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=64)
@@ -121,3 +122,10 @@ def test_records_made_under_other_transport_defaults_are_run_again(tmp_path, mon
     recs = evaluate(jobs, tmp_path, progress=False)
     assert calls == [0, 1, 0, 1]
     assert [r["transport_config"]["epsilon"] for r in recs] == [0.01, 0.01]
+    # another --seed or --image-size changes the episode: not done either
+    evaluate(plan(["milk"], 1, 2, "glovla", "oracle", 7, 64), tmp_path, progress=False)
+    assert calls == [0, 1, 0, 1, 0, 1]
+    evaluate(plan(["milk"], 1, 2, "glovla", "oracle", 7, 128), tmp_path, progress=False)
+    assert calls == [0, 1, 0, 1, 0, 1, 0, 1]
+    evaluate(plan(["milk"], 1, 2, "glovla", "oracle", 7, 128), tmp_path, progress=False)
+    assert calls == [0, 1, 0, 1, 0, 1, 0, 1]  # and the same plan again is done

@@ -166,6 +166,7 @@ def eval_job(job: dict) -> dict:
     rec["transport"] = job.get("transport", {})
     rec["transport_config"] = job["transport_config"]
     rec["run"] = job["run"]
+    rec["image_size"] = job["image_size"]
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]
     return rec
@@ -200,9 +201,10 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     def key(j):
         return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
-    def finished(j):  # recorded without error, under the same resolved transport config
+    def finished(j):  # recorded without error, with the same seed, image size and resolved transport config
         r = done.get(key(j))
-        return r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
+        return (r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
+                and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"])
 
     todo = [j for j in jobs if not finished(j)]
     # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
