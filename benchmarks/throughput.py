@@ -57,7 +57,7 @@ def main() -> None:
     ap.add_argument("--scenes", nargs="+", default=["clean", "clutter-3"])
     ap.add_argument("--episodes", type=int, default=4, help="init states per scene")
     ap.add_argument("--policies", default=None,
-                    help="dir with full/, grasp/, place/ (default: the shipped alphabet_soup set)")
+                    help="dir with full/, grasp/, place/ (default: the shipped libero_object set)")
     ap.add_argument("--skip-workers", action="store_true", help="skip the 1-vs-2-worker part")
     ap.add_argument("--skip-loops", action="store_true", help="skip the loop comparison")
     ap.add_argument("--worker-episodes", type=int, default=10, help="init states per scene, worker part")
@@ -70,7 +70,7 @@ def main() -> None:
     from glovla.policies.vla.checkpoint import read_config
     from glovla.policies.vla.policy import SmallVLAPolicy
 
-    ck = Path(args.policies) if args.policies else shipped_policies("alphabet_soup")
+    ck = Path(args.policies) if args.policies else shipped_policies("libero_object")
     size = int(read_config(ck / "full")["model"]["image_size"])
     full, grasp, place = (SmallVLAPolicy(ck / r) for r in ("full", "grasp", "place"))
     scenes = [None if s == "clean" else s for s in args.scenes]

@@ -72,13 +72,17 @@ def test_main_job_with_the_shipped_policies(capsys, tmp_path):
     assert f"report: {tmp_path / 'report' / 'report.html'}" in out
 
 
-def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_path):
-    rc = main(["demo", "--policies", "alphabet_soup", "--tasks", "butter", "--out", str(tmp_path)])
+def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_path, monkeypatch):
+    import glovla.mainjob
+
+    monkeypatch.setitem(glovla.mainjob.SHIPPED, "soup_only", ("alphabet_soup",))
+    rc = main(["demo", "--policies", "soup_only", "--tasks", "butter", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 2
     assert "not trained on butter" in err and "alphabet_soup" in err
+    monkeypatch.delitem(glovla.mainjob.SHIPPED, "soup_only")
     assert main(["demo", "--policies", "nope", "--out", str(tmp_path)]) == 2
-    assert "valid: libero_object, alphabet_soup" in capsys.readouterr().err
+    assert "valid: libero_object, libero_object_plain" in capsys.readouterr().err
     assert main(["demo", "--tasks", "soup", "--out", str(tmp_path)]) == 2
     assert not (tmp_path / "eval").exists()
 
@@ -99,3 +103,29 @@ def test_main_job_from_scratch_end_to_end(capsys, tmp_path):
     assert all(r["error"] is None and (tmp_path / "eval" / r["video"]).is_file() for r in recs)
     page = (tmp_path / "report" / "report.html").read_text()
     assert page.count("data:image/gif;base64,") == 2  # the FullVLA | GloVLA pair
+
+
+def test_eval_rejects_empty_plans_before_any_work(capsys, tmp_path):
+    for flag in (["--episodes", "0"], ["--runs", "-1"]):
+        assert main(["eval", "--method", "glovla", "--policy", "oracle", "--tasks", "butter", *flag,
+                     "--out", str(tmp_path / "ev")]) == 2
+        assert "must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "ev").exists()
+
+
+def test_eval_exits_3_when_episodes_end_in_errors(capsys, tmp_path):
+    """A policy that cannot be loaded makes every episode an error record: the command must say so
+    in its exit status (a sweep script cannot read the table)."""
+    import shutil
+
+    from glovla.mainjob import shipped_policies
+
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    shutil.copy(shipped_policies() / "full" / "config.json", bad / "config.json")
+    (bad / "model.safetensors").write_bytes(b"not a safetensors file")
+    rc = main(["eval", "--method", "fullvla", "--policy", f"ckpt:{bad}", "--tasks", "butter", "--runs", "1",
+               "--episodes", "2", "--out", str(tmp_path / "ev"), "--json"])
+    assert rc == 3
+    recs = [json.loads(x) for x in (tmp_path / "ev" / "records.jsonl").read_text().splitlines()]
+    assert len(recs) == 2 and all(r["error"] for r in recs)

@@ -1,15 +1,17 @@
 """The main job (``glovla demo``, the README's first command): FullVLA vs GloVLA end to end.
 
 By default it evaluates the multi-task small policies shipped in
-``glovla/assets/policies/libero_object`` (one per role, trained by ``glovla train`` on 20 scripted
-demos of each of the 10 tasks at 64 px; the README has the commands) on three tasks, in the clean
+``glovla/assets/policies/libero_object`` (one per role, trained by ``glovla train`` with the robust
+augmentation recipe on 50 scripted demos of each of the 10 tasks at 64 px; the README has the
+commands) on three tasks, in the clean
 scene and one LIBERO-Challenge scene of each perturbation type, with both methods on the same init
 states, then writes the tables and the HTML report. ``--from-scratch`` first makes its own: expert
 demos -> clip extraction -> training of the three policies, with a small budget, so the whole
 pipeline runs in minutes (its policies are weaker than the shipped ones).
 
-Shipped policy sets (``--policies``): ``libero_object`` (all 10 tasks, the default) and
-``alphabet_soup`` (50 demos of that task only; stronger on it, see the README's Table I rows).
+Shipped policy sets (``--policies``): ``libero_object`` (the robust recipe, the default) and
+``libero_object_plain`` (the same demos and training, random-shift augmentation only: the
+recipe ablation).
 """
 
 from __future__ import annotations
@@ -26,10 +28,11 @@ DEFAULT_SCENES = ("clean", "clutter-3", "distraction-3", "illumination-3", "visu
 DEFAULT_TASKS = ("alphabet_soup", "butter", "tomato_sauce")
 
 #: Shipped policy sets: name -> the tasks they were trained on.
+_ALL_TASKS = ("alphabet_soup", "cream_cheese", "salad_dressing", "bbq_sauce", "ketchup",
+              "tomato_sauce", "butter", "milk", "chocolate_pudding", "orange_juice")
 SHIPPED = {
-    "libero_object": ("alphabet_soup", "cream_cheese", "salad_dressing", "bbq_sauce", "ketchup",
-                      "tomato_sauce", "butter", "milk", "chocolate_pudding", "orange_juice"),
-    "alphabet_soup": ("alphabet_soup",),
+    "libero_object": _ALL_TASKS,
+    "libero_object_plain": _ALL_TASKS,
 }
 
 
@@ -184,6 +187,14 @@ def run(cfg: MainJobConfig) -> int:
                             sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
             (fs, fn, fq), (gs, gn, gq) = row
             _say(f"{task.short_name:<18} {s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
+    for label, keep in (("all clean", lambda r: r["scene"] is None), ("all challenge", lambda r: r["scene"] is not None)):
+        tot = []
+        for method in ("fullvla", "glovla"):
+            rs = [r for r in records if r["method"] == method and keep(r) and not r.get("error")]
+            tot.append((sum(r["success"] for r in rs), len(rs), sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
+        (fs, fn, fq), (gs, gn, gq) = tot
+        if fn or gn:
+            _say(f"{label:<35} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
     errors = [r for r in records if r.get("error")]
     if errors:
         _say(f"{len(errors)} episodes ended in an error (rerun the command to retry them): {errors[0]['error']}")
