@@ -1,6 +1,6 @@
 """glovla: geometric transport + local VLA policies for object-centric manipulation in LIBERO.
 
-The package mirrors the method of the GloVLA paper (shared/seed/000_f4b5433179c750a0.txt):
+The package mirrors the method of the GloVLA paper (*Let Geometry Move and Local VLA Interact*):
 
 - :mod:`glovla.sim`        LIBERO-Object adapter (tasks table, environment wrapper)
 - :mod:`glovla.expert`     scripted privileged expert and HDF5 demo recording

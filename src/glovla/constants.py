@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 # --------------------------------------------------------------------------------------------
-# Observation dict keys (shared/DESIGN.md, "Interfaces").
+# Observation dict keys (the interface every policy sees).
 # --------------------------------------------------------------------------------------------
 IMAGE = "image"  #: agentview RGB, (H, W, 3) uint8, rotated 180 deg as in openpi's LIBERO example
 WRIST_IMAGE = "wrist_image"  #: eye-in-hand RGB, (H, W, 3) uint8, same orientation convention

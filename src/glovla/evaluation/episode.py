@@ -1,4 +1,4 @@
-"""One evaluation episode of GloVLA or FullVLA, returning the episode record of shared/DESIGN.md.
+"""One evaluation episode of GloVLA or FullVLA, returning the episode record (see the README, "Conventions").
 
 Both methods run through the same loop, the same simulator, action space, step limit and success
 predicate; they differ only in the controller that picks each action:

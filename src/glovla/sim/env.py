@@ -441,7 +441,7 @@ class LiberoSim:
         return np.ascontiguousarray(img[::-1, ::-1])
 
     def observe(self, pixels: bool = False) -> dict:
-        """The observation dict of shared/DESIGN.md; keys in :mod:`glovla.constants`.
+        """The observation dict; keys and units in :mod:`glovla.constants`.
 
         Args:
             pixels: render ``image`` and ``wrist_image`` (costs ~2 renders; skip when unused).
