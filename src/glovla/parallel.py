@@ -27,13 +27,17 @@ def worker_state() -> dict:
     return _WORKER_STATE
 
 
-def _call(payload: str) -> str:
-    fn_path, job = json.loads(payload)
-    module, name = fn_path.rsplit(":", 1)
+def _resolve(fn_path: str) -> Callable[[dict], dict]:
+    """``"package.module:function"`` -> the function (looked up in this worker)."""
     import importlib
 
-    fn = getattr(importlib.import_module(module), name)
-    return json.dumps(fn(job))
+    module, name = fn_path.rsplit(":", 1)
+    return getattr(importlib.import_module(module), name)
+
+
+def _call(payload: str) -> str:
+    fn_path, job = json.loads(payload)
+    return json.dumps(_resolve(fn_path)(job))
 
 
 def _die_with_parent(parent_pid: int) -> None:
@@ -65,10 +69,7 @@ BACKENDS = ("local", "ray")
 
 def _call_batch(payload: str) -> str:
     fn_path, jobs = json.loads(payload)
-    module, name = fn_path.rsplit(":", 1)
-    import importlib
-
-    fn = getattr(importlib.import_module(module), name)
+    fn = _resolve(fn_path)
     return json.dumps([fn(job) for job in jobs])
 
 
