@@ -23,8 +23,11 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/glovla demo
 
+# lint, then the fast lane (no simulator), then the simulator tests
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(VENV)/bin/ruff check src tests benchmarks
+	$(PY) -m pytest -q -m "not sim"
+	$(PY) -m pytest -q -m sim
 
 clean:
 	rm -rf $(VENV) runs

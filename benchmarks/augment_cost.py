@@ -23,8 +23,7 @@ def main() -> None:
 
     import torch
 
-    from glovla.policies.vla.augment import PRESETS
-    from glovla.policies.vla.train import augment_batch
+    from glovla.policies.vla.augment import PRESETS, augment_batch
 
     torch.set_num_threads(1)
     imgs = np.random.default_rng(0).integers(0, 255, (args.batch, args.size, args.size, 3), dtype=np.uint8)

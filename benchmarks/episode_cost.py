@@ -26,16 +26,18 @@ def main() -> None:
     from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.expert import ScriptedExpert
     from glovla.policies.oracle import OracleLocalPolicy
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
-    sim = LiberoSim(SimConfig(image_size=args.image_size))
+    sim = simulator(SimConfig(image_size=args.image_size))
     rows = {"glovla": [], "fullvla": []}
     for task in args.tasks:
         sim.reset(task, 0)  # build once, outside the timings
         for i in range(args.episodes):
             for method in ("glovla", "fullvla"):  # interleaved, same init state
                 if method == "glovla":
-                    pol = {"grasp": OracleLocalPolicy(sim, "grasp", seed=i), "place": OracleLocalPolicy(sim, "place", seed=i)}
+                    pol = {"grasp": OracleLocalPolicy(sim, "grasp", seed=i),
+                           "place": OracleLocalPolicy(sim, "place", seed=i)}
                 else:
                     pol = {"full": ScriptedExpert(sim, seed=i)}
                 rows[method].append(run_episode(sim, task, i, pol, EpisodeConfig(method=method)))
@@ -46,10 +48,12 @@ def main() -> None:
         stats[m] = {k: float(np.mean([r[k] for r in rs])) for k in ("steps", "policy_queries", "renders", "wall_s")}
         succ = np.mean([r["success"] for r in rs])
         s = stats[m]
-        print(f"{m:<8} {100 * succ:>7.0f}% {s['steps']:>7.1f} {s['policy_queries']:>8.1f} {s['renders']:>8.1f} {s['wall_s']:>8.2f}")
+        print(f"{m:<8} {100 * succ:>7.0f}% {s['steps']:>7.1f} {s['policy_queries']:>8.1f} "
+              f"{s['renders']:>8.1f} {s['wall_s']:>8.2f}")
     g, f = stats["glovla"], stats["fullvla"]
     print(f"ratio FullVLA / GloVLA: renders {f['renders'] / max(g['renders'], 1):.2f}x, "
-          f"queries {f['policy_queries'] / max(g['policy_queries'], 1):.2f}x, wall time {f['wall_s'] / g['wall_s']:.2f}x")
+          f"queries {f['policy_queries'] / max(g['policy_queries'], 1):.2f}x, "
+          f"wall time {f['wall_s'] / g['wall_s']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,8 @@ def main() -> None:
             outcomes[label] = sorted((r["method"], r["task"], r["scene"], r["init_index"], r["success"], r["steps"])
                                      for r in recs)
     n = len(jobs)
-    print(f"{n} episodes ({len(args.tasks)} tasks x {len(args.scenes)} scenes x {args.episodes} init states x 2 methods), "
+    print(f"{n} episodes ({len(args.tasks)} tasks x {len(args.scenes)} scenes x {args.episodes} init states "
+          "x 2 methods), "
           f"{args.workers} workers")
     for label, t in times.items():
         print(f"  {label:<10}: {t:6.1f} s  ({3600 * n / t:.0f} episodes/h)")

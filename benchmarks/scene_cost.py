@@ -46,9 +46,10 @@ def main() -> None:
     ap.add_argument("--image-size", type=int, default=128)
     args = ap.parse_args()
 
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
-    sim = LiberoSim(SimConfig(image_size=args.image_size))
+    sim = simulator(SimConfig(image_size=args.image_size))
     rng = np.random.default_rng(0)
     rows = [("clean", measure(sim, args.task, None, args.steps, rng))]
     for s in args.scenes:

@@ -93,9 +93,10 @@ def main() -> None:
 
 def loops(args, scenes, size, ck, full, grasp, place) -> None:
     from glovla.evaluation.episode import EpisodeConfig, run_episode
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
-    sim = LiberoSim(SimConfig(image_size=size))
+    sim = simulator(SimConfig(image_size=size))
     rows = {"reference": [], "fullvla": [], "glovla": []}
     for scene in scenes:
         sim.reset(args.task, 0, scene=scene)  # build outside the timings

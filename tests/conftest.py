@@ -9,8 +9,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 @pytest.fixture(scope="session")
 def sim():
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
-    s = LiberoSim(SimConfig(image_size=64))
+    s = simulator(SimConfig(image_size=64))
     yield s
     s.close()

@@ -40,6 +40,7 @@ def test_bad_expert_override_exits_2_naming_the_fields(capsys, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.sim
 def test_expert_eval_json(capsys):
     assert main(["expert", "eval", "--tasks", "tomato_sauce", "--episodes", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -90,7 +91,8 @@ def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_pat
 @pytest.mark.sim
 def test_main_job_from_scratch_end_to_end(capsys, tmp_path):
     """Smoke test of the whole pipeline: demos -> extraction -> training -> evaluation -> report."""
-    rc = main(["demo", "--from-scratch", "--tasks", "alphabet_soup", "--demos", "2", "--train-steps", "3", "--image-size", "32",
+    rc = main(["demo", "--from-scratch", "--tasks", "alphabet_soup", "--demos", "2", "--train-steps", "3",
+               "--image-size", "32",
                "--episodes", "1", "--scenes", "clean", "--videos", "1", "--workers", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out

@@ -53,3 +53,58 @@ def test_atomic_files_get_the_usual_permissions(tmp_path):
     finally:
         os.umask(old)
     assert (tmp_path / "p.json").stat().st_mode & 0o777 == 0o644
+
+
+def test_a_writer_that_recreates_the_file_still_gets_the_usual_permissions(tmp_path):
+    """safetensors (and others) unlink and re-create the path they are given, with mode 0600."""
+    old = os.umask(0o022)
+    try:
+        with atomic_path(tmp_path / "w.bin") as tmp:
+            tmp.unlink()
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT, 0o600)
+            os.write(fd, b"weights")
+            os.close(fd)
+    finally:
+        os.umask(old)
+    assert (tmp_path / "w.bin").read_bytes() == b"weights"
+    assert (tmp_path / "w.bin").stat().st_mode & 0o777 == 0o644
+
+
+def test_checkpoint_weights_are_not_private(tmp_path):
+    torch = pytest.importorskip("torch")
+    from glovla.policies.vla.checkpoint import save_checkpoint
+    from glovla.policies.vla.model import ModelConfig, SmallVLA
+
+    old = os.umask(0o022)
+    try:
+        torch.manual_seed(0)
+        out = save_checkpoint(tmp_path / "ck", SmallVLA(ModelConfig(image_size=32)), {}, {})
+    finally:
+        os.umask(old)
+    assert {p.name: p.stat().st_mode & 0o777 for p in out.iterdir()} == {"model.safetensors": 0o644,
+                                                                          "config.json": 0o644}
+
+
+def test_jsonl_store_locks_out_a_second_writer_and_releases(tmp_path):
+    from glovla.io import JsonlStore, StoreLockedError
+
+    a, b = JsonlStore(tmp_path / "r.jsonl"), JsonlStore(tmp_path / "r.jsonl")
+    with a.locked():
+        with pytest.raises(StoreLockedError, match=f"pid {os.getpid()}"):
+            with b.locked():
+                pass
+    with b.locked():  # released when the first run ended
+        b.append({"x": 1})
+    assert a.load() == [{"x": 1}]
+
+
+def test_eval_into_a_directory_another_eval_is_writing_stops_before_running(tmp_path, capsys):
+    from glovla.cli import main
+    from glovla.evaluation.protocol import RecordStore
+
+    with RecordStore(tmp_path / "ev").locked():
+        rc = main(["eval", "--method", "glovla", "--policy", "oracle", "--tasks", "ketchup", "--runs", "1",
+                   "--episodes", "1", "--out", str(tmp_path / "ev")])
+    assert rc == 2
+    assert "being written by another glovla process" in capsys.readouterr().err
+    assert RecordStore(tmp_path / "ev").load() == []

@@ -30,7 +30,10 @@ def test_grouped_jobs_run_in_one_worker_and_give_the_same_results():
     ungrouped = list(run_jobs(echo_job, jobs, workers=2))
     assert max(pids_per_scene(ungrouped).values()) == 2  # dealt one by one, a scene spans both workers
     out = list(run_jobs(echo_job, jobs, workers=2, group=lambda j: j["scene"]))
-    assert sorted(json.dumps(r["job"], sort_keys=True) for r in out) == sorted(json.dumps(j, sort_keys=True) for j in jobs)
+    def dumped(js):
+        return sorted(json.dumps(j, sort_keys=True) for j in js)
+
+    assert dumped(r["job"] for r in out) == dumped(jobs)
     assert pids_per_scene(out) == {s: 1 for s in "abcd"}  # one worker per scene
     assert len({r["pid"] for r in out}) == 2  # and both workers had work
 
@@ -119,13 +122,13 @@ def test_ray_backend_in_a_private_network_namespace():
         "ip = subprocess.run(['ip', '-o', '-4', 'addr', 'show'], capture_output=True, text=True).stdout\n"
         "addrs = sorted({w.split('/')[0] for line in ip.splitlines() for w in line.split()[3:4]})\n"
         "print('RESULT', json.dumps({'ids': sorted(r['job']['i'] for r in out), "
-        "'pids': len({r['pid'] for r in out}), 'addrs': addrs}))\n"
+        "'pids': sorted({r['pid'] for r in out}), 'driver': __import__('os').getpid(), 'addrs': addrs}))\n"
     )
     r = in_private_netns(code)
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(r.stdout.split("RESULT", 1)[1])
     assert res["ids"] == list(range(6))
-    assert res["pids"] >= 1
+    assert 1 <= len(res["pids"]) <= 2 and res["driver"] not in res["pids"]  # ran in Ray's workers
     assert res["addrs"] == ["127.0.0.1"]  # the only address Ray could bind
 
 

@@ -24,6 +24,11 @@ import sys
 import time
 from pathlib import Path
 
+from glovla import constants as K
+from glovla.constants import GLOVLA, METHODS
+from glovla.policies.factory import spec_help
+from glovla.sim.scene import is_clean
+
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2))
@@ -90,7 +95,8 @@ def cmd_expert_eval(args) -> int:
     else:
         print(f"{'task':<18} {'success':>9} {'rate':>7} {'steps':>6}")
         for k, v in table.items():
-            print(f"{k:<18} {v['successes']:>4}/{v['episodes']:<4} {100 * v['success_rate']:>6.1f}% {v['mean_steps']:>6.0f}")
+            print(f"{k:<18} {v['successes']:>4}/{v['episodes']:<4} {100 * v['success_rate']:>6.1f}% "
+                  f"{v['mean_steps']:>6.0f}")
         mean = sum(v["success_rate"] for v in table.values()) / len(table)
         print(f"{'mean':<18} {'':>9} {100 * mean:>6.1f}%   ({time.perf_counter() - t0:.0f} s)")
         if failures:
@@ -208,9 +214,9 @@ def cmd_train(args) -> int:
 
 
 def cmd_augment_preview(args) -> int:
-    from glovla.expert.recording import demo_names, open_demos
     import numpy as np
 
+    from glovla.expert.recording import demo_names, open_demos
     from glovla.policies.vla.augment import get_preset, preview
 
     recipe = get_preset(args.augment).with_overrides(args.augment_set)
@@ -224,7 +230,7 @@ def cmd_augment_preview(args) -> int:
 
 
 def _image_size_for(method: str, spec: str, given: int | None) -> int:
-    """--image-size, or the image size our small-VLA checkpoints were trained at, or 128."""
+    """--image-size, or the image size our small-VLA checkpoints were trained at, or the simulator's."""
     if given:
         return given
     from glovla.policies.factory import parse_spec, scheme_of
@@ -234,7 +240,7 @@ def _image_size_for(method: str, spec: str, given: int | None) -> int:
             from glovla.policies.vla.checkpoint import read_config
 
             return int(read_config(s.split(":", 1)[1])["model"]["image_size"])
-    return 128
+    return K.SIM_IMAGE_SIZE
 
 
 def _overrides(cls, flag: str, items) -> dict:
@@ -292,6 +298,26 @@ def _scenes_arg(suite: str, values) -> list:
 EXIT_EPISODE_ERRORS = 3
 
 
+def _coverage_ok(args, policies: dict, transport_overrides: dict) -> bool:
+    """Eq. 12 for GloVLA's local policies: warn on stderr; False (refuse) only with --strict."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation import coverage
+
+    found = coverage.check(policies, TransportConfig(**transport_overrides), eta=args.eta)
+    bad = [c for c in found if c.covered is False]
+    for c in bad:
+        print(f"glovla: warning: {c.message()}", file=sys.stderr)
+    if args.strict:
+        for c in found:
+            if c.covered is None:
+                print(f"glovla: note: {c.message()}", file=sys.stderr)
+        if bad:
+            print("glovla: error: Eq. 12 coverage fails under --strict (train on clips with larger radii, "
+                  "or lower epsilon / the handoff offsets)", file=sys.stderr)
+            return False
+    return True
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.policies.factory import parse_spec
@@ -304,6 +330,10 @@ def cmd_eval(args) -> int:
     scenes = _scenes_arg(args.suite, args.scenes)
     tasks = _tasks_arg(args.tasks)
     transport = _transport_overrides(args.transport)
+    if GLOVLA in args.method:
+        local = parse_spec(GLOVLA, args.policy[args.method.index(GLOVLA)])
+        if not _coverage_ok(args, local, transport):
+            return 2
     jobs = []  # several methods in one call share each (task, scene) build of a worker
     for method, spec in zip(args.method, args.policy):
         size = _image_size_for(method, spec, args.image_size)
@@ -319,7 +349,8 @@ def cmd_eval(args) -> int:
     if args.json:
         _print_json(summary)
         return EXIT_EPISODE_ERRORS if errs else 0
-    print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} {'episodes':>9} {'errors':>7} "
+    print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} "
+          f"{'episodes':>9} {'errors':>7} "
           f"{'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
     for r in summary["rows"]:
         sd = f" ± {r['success_std']:.1f}" if r["success_std"] is not None else ""
@@ -327,9 +358,11 @@ def cmd_eval(args) -> int:
         q = f"{r['queries_per_episode']:.1f}" if r["queries_per_episode"] is not None else "-"
         pt = f"{r['policy_time_s']:.2f}" if r["policy_time_s"] is not None else "-"
         w = f"{r['wall_s']:.1f}" if r["wall_s"] is not None else "-"
-        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} {r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
+        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} "
+              f"{r['errors']:>7} {q:>11} {pt:>12} {w:>10}")
     if errs:
-        print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); first: {errs[0]['error']}")
+        print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); "
+              f"first: {errs[0]['error']}")
     print(f"records -> {Path(args.out) / 'records.jsonl'}")
     if errs:
         print(f"glovla: {len(errs)} of {len(jobs)} episodes ended in an error (exit {EXIT_EPISODE_ERRORS})",
@@ -339,7 +372,8 @@ def cmd_eval(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from glovla.evaluation.tables import to_markdown, write_report
+    from glovla.evaluation.report import write_report
+    from glovla.evaluation.tables import to_markdown
 
     tables = write_report(args.dirs, args.out)
     if args.json:
@@ -380,11 +414,12 @@ def cmd_rollout(args) -> int:
     from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.expert.rollout import episode_seed
     from glovla.policies.factory import make_policies, parse_spec
-    from glovla.sim import LiberoSim, SimConfig, get_task
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig, get_task
 
     parse_spec(args.method, args.policy)
     task = get_task(args.task)
-    scene = None if args.scene in (None, "clean") else args.scene
+    scene = None if is_clean(args.scene) else args.scene
     if scene is not None:
         from glovla.challenge import get_scene
 
@@ -393,7 +428,7 @@ def cmd_rollout(args) -> int:
     seed = episode_seed(args.seed, task.index, args.init)
     cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**_transport_overrides(args.transport)),
                         record_video=bool(args.video))
-    with LiberoSim(SimConfig(image_size=size)) as sim:
+    with simulator(SimConfig(image_size=size)) as sim:
         policies = make_policies(args.method, args.policy, sim, seed=seed)
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
     frames = rec.pop("video", None)
@@ -446,7 +481,7 @@ def cmd_challenge_list(args) -> int:
 
 
 def cmd_challenge_feasibility(args) -> int:
-    from glovla.challenge import feasibility as F
+    from glovla.tools import feasibility as F
 
     scenes = _challenge_scenes(args.scenes)
     tasks = _tasks_arg(args.tasks)
@@ -482,13 +517,13 @@ def cmd_challenge_feasibility(args) -> int:
 
 
 def cmd_challenge_render(args) -> int:
-    from glovla.challenge import preview
+    from glovla.tools import preview
 
     if args.image_size is None:
-        args.image_size = 256 if args.scene else 128
+        args.image_size = K.PREVIEW_IMAGE_SIZE if args.scene else K.SHEET_IMAGE_SIZE
 
     if args.scene:
-        scene = None if args.scene == "clean" else args.scene
+        scene = None if is_clean(args.scene) else args.scene
         if scene is not None:
             from glovla.challenge import get_scene
 
@@ -506,12 +541,14 @@ def cmd_challenge_render(args) -> int:
 
 # ----------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="glovla", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="glovla", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="main job: FullVLA vs GloVLA, clean + challenge scenes, tables and report")
     d.add_argument("--tasks", nargs="*", help="LIBERO-Object tasks (default: alphabet_soup butter tomato_sauce)")
-    d.add_argument("--policies", default="libero_object", help="shipped policy set: libero_object (robust recipe) | libero_object_plain (shift only)")
+    d.add_argument("--policies", default="libero_object",
+                   help="shipped policy set: libero_object (robust recipe) | libero_object_plain (shift only)")
     d.add_argument("--scenes", nargs="*", help="'clean' and/or challenge scene ids (default: clean + one per type)")
     d.add_argument("--episodes", type=int, default=1, help="init states per task and scene, for both methods")
     d.add_argument("--workers", type=int, default=2)
@@ -520,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--from-scratch", action="store_true", help="demos -> extraction -> training -> evaluation")
     d.add_argument("--demos", type=int, default=10, help="expert demos per task (--from-scratch)")
     d.add_argument("--train-steps", type=int, default=400, help="training steps per policy (--from-scratch)")
-    d.add_argument("--image-size", type=int, default=64, help="camera images, pixels (--from-scratch)")
+    d.add_argument("--image-size", type=int, default=K.POLICY_IMAGE_SIZE, help="camera images, pixels (--from-scratch)")
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(fn=cmd_demo)
 
@@ -542,11 +579,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--task", required=True)
     g.add_argument("--num", type=int, required=True)
     g.add_argument("--out", required=True)
-    g.add_argument("--image-size", type=int, default=128)
+    g.add_argument("--image-size", type=int, default=K.SIM_IMAGE_SIZE)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--workers", type=int, default=1)
     g.add_argument("--expert", nargs="*", metavar="NAME=VALUE",
-                   help="scripted-expert overrides, e.g. max_grasp_depth_m=inf (the expert before 2026-12-13)")
+                   help="scripted-expert overrides, e.g. max_grasp_depth_m=inf "
+                        "(no grasp-depth limit, as the first demos)")
     g.add_argument("--json", action="store_true")
     g.set_defaults(fn=cmd_demos_generate)
     i = dm.add_parser("info", help="summarize a demo file")
@@ -575,10 +613,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50)")
-    ev.add_argument("--method", nargs="+", choices=["glovla", "fullvla"], required=True,
+    ev.add_argument("--method", nargs="+", choices=list(METHODS), required=True,
                     help="one or both; with both, --policy takes one spec each, in the same order")
-    ev.add_argument("--policy", nargs="+", required=True, help="one per --method: ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
-                    "lerobot:PATH | oracle | expert, or grasp=SPEC,place=SPEC")
+    ev.add_argument("--policy", nargs="+", required=True,
+                    help=f"one per --method: {spec_help()}, or grasp=SPEC,place=SPEC")
     ev.add_argument("--tasks", nargs="*")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per run")
     ev.add_argument("--runs", type=int, default=5)
@@ -593,6 +631,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
+    ev.add_argument("--eta", type=float, default=0.0, metavar="M",
+                    help="bound on the center estimate's error for the Eq. 12 coverage check, m "
+                         "(default 0: the simulator's centers are exact)")
+    ev.add_argument("--strict", action="store_true",
+                    help="refuse to run GloVLA when Eq. 12 shows handoffs outside the local policies' "
+                         "clip regions")
     ev.add_argument("--out", required=True)
     ev.add_argument("--json", action="store_true")
     ev.set_defaults(fn=cmd_eval)
@@ -605,9 +649,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
     ro = sub.add_parser("rollout", help="one episode with any policy spec (record as JSON, optional GIF)")
-    ro.add_argument("--method", required=True, choices=["glovla", "fullvla"])
-    ro.add_argument("--policy", required=True, help="ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | "
-                    "lerobot:PATH | oracle | expert, or grasp=SPEC,place=SPEC")
+    ro.add_argument("--method", required=True, choices=list(METHODS))
+    ro.add_argument("--policy", required=True, help=f"{spec_help()}, or grasp=SPEC,place=SPEC")
     ro.add_argument("--task", required=True)
     ro.add_argument("--init", type=int, default=0, help="official init state index")
     ro.add_argument("--scene", help="LIBERO-Challenge scene id (default: clean)")
@@ -664,7 +707,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--state-features", choices=["rot6d", "axis_angle"], default="rot6d",
                     help="the state's orientation as the network sees it (axis_angle: as trained before rot6d)")
     tr.add_argument("--augment", choices=["robust", "plain"], default="robust",
-                    help="image augmentation recipe (plain: random shift only, as trained before 2026-12-15)")
+                    help="image augmentation recipe (plain: random shift only, the first policies' recipe)")
     tr.add_argument("--augment-set", nargs="+", default=[], metavar="NAME=VALUE",
                     help="override fields of the recipe, e.g. brightness=0.5,2 p_blur=0")
     tr.add_argument("--image-norm", choices=["affine", "instance"], default="affine",

@@ -22,6 +22,22 @@ PROMPT = "prompt"  #: str, the language instruction
 
 PIXEL_KEYS = (IMAGE, WRIST_IMAGE)
 
+#: Default image sizes, pixels (square images). One place for each; callers take them from here.
+SIM_IMAGE_SIZE = 128  #: the simulator's cameras, and demos recorded without --image-size
+POLICY_IMAGE_SIZE = 64  #: our small VLA (the shipped policies and ``glovla demo --from-scratch``)
+PREVIEW_IMAGE_SIZE = 256  #: one scene's picture (``glovla challenge render --scene``)
+SHEET_IMAGE_SIZE = 128  #: one cell of a contact sheet (``glovla challenge render --scenes``)
+OPENPI_IMAGE_SIZE = 224  #: what openpi's LIBERO policies are served at
+
+#: The two methods compared (records, CLI and tables spell them this way), and their labels.
+GLOVLA = "glovla"  #: the hybrid policy: transport controller + local grasp / place policies
+FULLVLA = "fullvla"  #: one policy for the whole episode
+METHODS = (GLOVLA, FULLVLA)
+METHOD_LABEL = {FULLVLA: "FullVLA", GLOVLA: "GloVLA"}
+
+#: The scene id of the unperturbed task (records, CLI and the simulator spell it this way).
+CLEAN_SCENE = "clean"
+
 # Action layout (LIBERO OSC_POSE): 3 position deltas, 3 rotation deltas, gripper (-1 open, +1 close).
 ACTION_DIM = 7
 #: robosuite 1.4 OSC_POSE output scale: a unit position command moves 0.05 m, a unit rotation 0.5 rad.

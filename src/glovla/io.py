@@ -27,10 +27,12 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
+    mode = 0o666 & ~umask  # mkstemp makes 0600; give the file the usual permissions
+    os.chmod(tmp, mode)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        os.chmod(tmp_path, mode)  # again: a writer may have replaced the file (safetensors writes 0600)
         with open(tmp_path, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp_path, path)
@@ -44,3 +46,81 @@ def write_json_atomic(path: str | os.PathLike, obj) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
     with atomic_path(path, suffix=".json.tmp") as tmp:
         tmp.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n")
+
+
+class StoreLockedError(RuntimeError):
+    """Another process holds the store's lock (two runs writing one output directory)."""
+
+
+class JsonlStore:
+    """An append-only JSON-lines file: one fsync'ed line per row, safe against crashes.
+
+    - :meth:`append` ends a torn last line (a crash mid-write) before writing, so no row is glued
+      to it and lost with it;
+    - :meth:`load` ignores a torn last line, passes every other line through ``reader`` (which
+      may upgrade or validate it and raises ``ValueError`` for a line it refuses) and lists the
+      lines it could not read in :attr:`unreadable` as ``(line number, reason)``;
+    - :meth:`locked` holds an exclusive advisory lock (``flock``, released if the process dies)
+      for the duration of a run, so that two runs cannot write the same episodes twice.
+
+    Args:
+        path: the ``.jsonl`` file (its directory is created).
+        reader: ``dict -> dict`` applied to each row on load (default: rows as parsed).
+    """
+
+    def __init__(self, path: str | os.PathLike, reader=None):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.reader = reader
+        self.unreadable: list[tuple[int, str]] = []
+
+    def load(self) -> list[dict]:
+        self.unreadable = []
+        if not self.path.is_file():
+            return []
+        rows = []
+        with open(self.path, encoding="utf-8", errors="replace") as fh:
+            for i, line in enumerate(fh, start=1):
+                if not line.endswith("\n") or not line.strip():
+                    continue  # a torn last line, or a blank one
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    self.unreadable.append((i, f"not JSON ({exc.msg})"))
+                    continue
+                try:
+                    rows.append(self.reader(row) if self.reader else row)
+                except ValueError as exc:
+                    self.unreadable.append((i, str(exc)))
+        return rows
+
+    def append(self, row: dict) -> None:
+        line = json.dumps(row, sort_keys=True) + "\n"
+        with open(self.path, "a+b") as fh:
+            if fh.seek(0, os.SEEK_END) > 0:
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":
+                    line = "\n" + line
+            fh.write(line.encode("utf-8"))
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    @contextlib.contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold ``.<name>.lock`` beside the file; raise :class:`StoreLockedError` if another process does."""
+        import fcntl
+
+        lock = self.path.parent / f".{self.path.name}.lock"
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+                raise StoreLockedError(f"{self.path} is being written by another glovla process (pid {other}); "
+                                       f"wait for it to finish or write to another directory") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            yield
+        finally:
+            os.close(fd)  # closing releases the lock

@@ -21,8 +21,11 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from glovla.constants import CLEAN_SCENE, FULLVLA, GLOVLA, POLICY_IMAGE_SIZE
+from glovla.sim.scene import is_clean
+
 #: Scenes of the default run: clean plus one scene of each perturbation type (severity 3).
-DEFAULT_SCENES = ("clean", "clutter-3", "distraction-3", "illumination-3", "visual-shift-3", "obstruction-3")
+DEFAULT_SCENES = (CLEAN_SCENE, "clutter-3", "distraction-3", "illumination-3", "visual-shift-3", "obstruction-3")
 
 #: Tasks of the default run, one per object shape: a can, a flat box and a bottle.
 DEFAULT_TASKS = ("alphabet_soup", "butter", "tomato_sauce")
@@ -73,7 +76,7 @@ class MainJobConfig:
     from_scratch: bool = False
     demos: int = 10
     train_steps: int = 400
-    image_size: int = 64
+    image_size: int = POLICY_IMAGE_SIZE
     seed: int = 0
 
     def __post_init__(self):
@@ -139,14 +142,15 @@ def run(cfg: MainJobConfig) -> int:
     """Run the main job; prints progress, the results table and the report's path."""
     from glovla.challenge import get_scene
     from glovla.evaluation.protocol import evaluate, plan
-    from glovla.evaluation.tables import to_markdown, write_report
+    from glovla.evaluation.report import write_report
+    from glovla.evaluation.tables import to_markdown
     from glovla.sim import get_task
 
     t0 = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     tasks = [get_task(t) for t in cfg.tasks]
-    scenes = [None if s == "clean" else get_scene(s).id for s in cfg.scenes]
+    scenes = [None if is_clean(s) else get_scene(s).id for s in cfg.scenes]
     if cfg.from_scratch:
         ckpt = make_policies_from_scratch(cfg, out)
     else:
@@ -161,7 +165,7 @@ def run(cfg: MainJobConfig) -> int:
     n = len(tasks) * len(scenes) * cfg.episodes * 2
     _say(f"{step} evaluating FullVLA and GloVLA: {len(tasks)} tasks x {len(scenes)} scenes x "
          f"{cfg.episodes} init states x 2 methods = {n} episodes, {cfg.workers} workers ...")
-    specs = {"fullvla": f"ckpt:{ckpt / 'full'}", "glovla": f"ckpt:{ckpt}"}
+    specs = {FULLVLA: f"ckpt:{ckpt / 'full'}", GLOVLA: f"ckpt:{ckpt}"}
     jobs = []
     for method, spec in specs.items():
         jobs += plan(tasks, 1, cfg.episodes, method, spec, cfg.seed, size, scenes=scenes)
@@ -180,16 +184,18 @@ def run(cfg: MainJobConfig) -> int:
     for task in tasks:
         for s in scenes:
             row = []
-            for method in ("fullvla", "glovla"):
+            for method in (FULLVLA, GLOVLA):
                 rs = [r for r in records if r["task"] == task.short_name and r["scene"] == s
                       and r["method"] == method and not r.get("error")]
                 row.append((sum(r["success"] for r in rs), len(rs),
                             sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
             (fs, fn, fq), (gs, gn, gq) = row
-            _say(f"{task.short_name:<18} {s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} {fq:>13.1f} {gq:>13.1f}")
-    for label, keep in (("all clean", lambda r: r["scene"] is None), ("all challenge", lambda r: r["scene"] is not None)):
+            _say(f"{task.short_name:<18} {s or 'clean':<16} {f'{fs}/{fn}':>9} {f'{gs}/{gn}':>9} "
+                 f"{fq:>13.1f} {gq:>13.1f}")
+    for label, keep in (("all clean", lambda r: r["scene"] is None),
+                        ("all challenge", lambda r: r["scene"] is not None)):
         tot = []
-        for method in ("fullvla", "glovla"):
+        for method in (FULLVLA, GLOVLA):
             rs = [r for r in records if r["method"] == method and keep(r) and not r.get("error")]
             tot.append((sum(r["success"] for r in rs), len(rs), sum(r["policy_queries"] for r in rs) / max(1, len(rs))))
         (fs, fn, fq), (gs, gn, gq) = tot

@@ -12,13 +12,9 @@ from glovla.challenge import (
     parse_scene,
     plan_objects,
 )
-from glovla.challenge.scene import (
-    PLACEMENT,
-    _quat_mul,
-    _quat_z,
-    _segment_distance,
-    scene_bddl,
-)
+from glovla.challenge.bddl import scene_bddl
+from glovla.challenge.placement import PLACEMENT, Footprint, gap_between
+from glovla.geometry import Rotation, convex_hull, radial_profile, segment_distance
 from glovla.sim import TASKS, get_task
 
 BDDL = """(define (problem LIBERO_Floor_Manipulation)
@@ -100,10 +96,10 @@ def test_look_depends_on_the_scene_only():
 
 
 def test_geometry_helpers():
-    q = _quat_mul(_quat_z(math.pi / 2), _quat_z(math.pi / 2))
+    q = (Rotation.about_z(math.pi / 2) * Rotation.about_z(math.pi / 2)).wxyz()
     np.testing.assert_allclose(np.abs(q), [0, 0, 0, 1], atol=1e-12)  # two quarter turns = a half turn
-    assert _segment_distance(np.array([0.0, 1.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(1.0)
-    assert _segment_distance(np.array([3.0, 0.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(2.0)
+    assert segment_distance(np.array([0.0, 1.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(1.0)
+    assert segment_distance(np.array([3.0, 0.0]), np.array([-1.0, 0.0]), np.array([1.0, 0.0])) == pytest.approx(2.0)
     assert PLACEMENT["gap_basket"] > 0
 
 
@@ -115,8 +111,6 @@ def test_assets_tables_are_consistent():
 
 
 def test_radial_footprint_packs_a_mug_tighter_than_its_circle():
-    from glovla.challenge.scene import _Footprint, _gap_between, radial_profile
-
     # a disc of radius 0.04 plus a handle reaching 0.07 along +x
     t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     disc = 0.04 * np.c_[np.cos(t), np.sin(t)]
@@ -124,34 +118,30 @@ def test_radial_footprint_packs_a_mug_tighter_than_its_circle():
     prof = radial_profile(np.r_[disc, handle], np.zeros(2))
     assert prof.max() == pytest.approx(0.07, abs=1e-3)
     assert prof[36] == pytest.approx(0.04, abs=1e-3)  # toward -x: the disc only
-    mug = _Footprint(np.zeros(2), 0.07, prof, yaw=0.0)
-    bottle = _Footprint(np.array([-0.07, 0.0]), 0.02)
-    assert _gap_between(mug, bottle) == pytest.approx(0.01, abs=1e-3)  # fits on the disc side
-    turned = _Footprint(np.zeros(2), 0.07, prof, yaw=math.pi)  # handle now toward the bottle
-    assert _gap_between(turned, bottle) < 0
-    circle = _Footprint(np.zeros(2), 0.07)
-    assert _gap_between(circle, bottle) < 0
+    mug = Footprint(np.zeros(2), 0.07, prof, yaw=0.0)
+    bottle = Footprint(np.array([-0.07, 0.0]), 0.02)
+    assert gap_between(mug, bottle) == pytest.approx(0.01, abs=1e-3)  # fits on the disc side
+    turned = Footprint(np.zeros(2), 0.07, prof, yaw=math.pi)  # handle now toward the bottle
+    assert gap_between(turned, bottle) < 0
+    circle = Footprint(np.zeros(2), 0.07)
+    assert gap_between(circle, bottle) < 0
 
 
 def test_radial_footprint_of_a_thin_box_covers_its_faces():
     """A box geom gives only its corners; the profile must still reach its faces (hull boundary)."""
-    from glovla.challenge.scene import _Footprint, _gap_between, convex_hull, radial_profile
-
     corners = np.array([[sx * 0.014, sy * 0.055] for sx in (-1, 1) for sy in (-1, 1)])
     assert len(convex_hull(np.r_[corners, corners * 0.5])) == 4  # interior points dropped
     prof = radial_profile(corners, np.zeros(2))
     assert prof.min() >= 0.014 - 1e-9  # across the faces: at least the half thickness
     assert prof.max() == pytest.approx(math.hypot(0.014, 0.055), abs=1e-6)
-    book = _Footprint(np.zeros(2), float(prof.max()), prof, yaw=0.0)
-    can = _Footprint(np.array([0.04, 0.0]), 0.03)  # 4 cm away across the book's face
-    assert _gap_between(book, can) < 0  # overlapping: the can would stand in the book
-    far = _Footprint(np.array([0.04 + 0.06, 0.0]), 0.03)
-    assert _gap_between(book, far) > 0
+    book = Footprint(np.zeros(2), float(prof.max()), prof, yaw=0.0)
+    can = Footprint(np.array([0.04, 0.0]), 0.03)  # 4 cm away across the book's face
+    assert gap_between(book, can) < 0  # overlapping: the can would stand in the book
+    far = Footprint(np.array([0.04 + 0.06, 0.0]), 0.03)
+    assert gap_between(book, far) > 0
 
 
 def test_radial_profile_falls_back_to_the_circle_outside_the_hull():
-    from glovla.challenge.scene import radial_profile
-
     pts = np.array([[0.1, 0.0], [0.2, 0.0], [0.15, 0.05]])
     prof = radial_profile(pts, np.zeros(2))
     np.testing.assert_allclose(prof, np.full(72, 0.2))

@@ -6,7 +6,8 @@ import pytest
 
 from glovla import constants as K
 from glovla.challenge import get_scene
-from glovla.sim import LiberoSim, SimConfig
+from glovla.scenes import simulator
+from glovla.sim import SimConfig
 
 pytestmark = pytest.mark.sim
 
@@ -15,7 +16,7 @@ TASK = "ketchup"
 
 @pytest.fixture(scope="module")
 def scene_sim():
-    s = LiberoSim(SimConfig(image_size=64))
+    s = simulator(SimConfig(image_size=64))
     yield s
     s.close()
 
@@ -87,7 +88,7 @@ def test_a_thin_book_beside_a_flat_target_stands_and_nothing_is_placed_into_it(s
     """hard-08 x chocolate pudding: the book obstacle's footprint once came from its box's four
     corners only, look-alikes were placed into its faces and it was thrown out of the scene (init 0)
     or knocked over (inits 1 and 5)."""
-    from glovla.challenge.scene import added_object_penetrations
+    from glovla.sim.bodies import penetrations
 
     for init in (0, 1, 5):
         scene_sim.reset("chocolate_pudding", init, scene="hard-08")
@@ -101,20 +102,20 @@ def test_a_thin_book_beside_a_flat_target_stands_and_nothing_is_placed_into_it(s
     # control: the guard reports an added object pushed into the target
     inner = scene_sim.raw_env.env
     raw, data = inner.sim.model._model, inner.sim.data
-    geoms_of = {o.name: scene_sim._other_boxes[o.name].geoms for o in scene_sim.scene.added}
-    assert added_object_penetrations(raw, data, geoms_of) == []
+    geoms_of = {o.name: scene_sim.body_boxes()[o.name].geoms for o in scene_sim.scene.added}
+    assert penetrations(raw, data, geoms_of) == []
     tlo, thi = scene_sim.object_bounds()
     qpos = inner.sim.data.qpos
     qpos[book.qpos_adr:book.qpos_adr + 2] = (tlo[:2] + thi[:2]) / 2
     inner.sim.forward()
-    hits = added_object_penetrations(raw, data, geoms_of)
+    hits = penetrations(raw, data, geoms_of)
     assert any(a == book.obj.name and b.startswith("chocolate_pudding") for a, b, _ in hits), hits
 
 
 def test_same_scene_and_init_give_identical_states_across_builds():
     states = []
     for _ in range(2):
-        with LiberoSim(SimConfig(image_size=64)) as s:
+        with simulator(SimConfig(image_size=64)) as s:
             s.reset(TASK, 3, scene="clutter-2")
             for _ in range(5):
                 s.step([0.2, 0, -0.1, 0, 0, 0, -1])

@@ -44,7 +44,7 @@ def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):
 def test_summary_is_mean_and_sample_std_over_runs_and_errors_are_apart():
     recs = []
     for run, succ in enumerate([[1] * 10, [1] * 5 + [0] * 5]):
-        for e, s in enumerate(succ):
+        for s in succ:
             recs.append({"method": "glovla", "policy_id": "p", "task": "milk", "scene": None, "run": run,
                          "success": bool(s), "error": None, "policy_queries": 4, "policy_time_s": 0.1,
                          "wall_s": 2.0, "steps": 100})

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from glovla.evaluation.protocol import RecordStore
-from glovla.evaluation.tables import write_report
+from glovla.evaluation.report import write_report
 from glovla.evaluation.video import write_gif
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -3,6 +3,7 @@
 import json
 
 from glovla.evaluation.protocol import RecordStore
+from glovla.evaluation.report import write_report
 from glovla.evaluation.tables import (
     cost_table,
     failure_phase,
@@ -14,7 +15,6 @@ from glovla.evaluation.tables import (
     to_csv,
     to_latex,
     to_markdown,
-    write_report,
 )
 
 
@@ -119,7 +119,8 @@ def test_failure_phase_is_the_first_spent_budget():
     assert failure_phase(_glovla(True, lifted)) is None
     assert failure_phase(_glovla(False, [(16, "app", "handoff"), (116, "grasp", "budget"),
                                          (140, "trans", "handoff"), (200, "place", "budget")])) == "grasp budget"
-    assert failure_phase(_glovla(False, [*lifted, (90, "trans", "handoff"), (150, "place", "budget")])) == "place budget"
+    timeline = [*lifted, (90, "trans", "handoff"), (150, "place", "budget")]
+    assert failure_phase(_glovla(False, timeline)) == "place budget"
     assert failure_phase(_glovla(False, [(120, "app", "budget")])) == "app budget"
     assert failure_phase(_glovla(False, lifted)) == "step limit"  # 280 steps came first
     assert failure_phase(_glovla(False, [], error="RemotePolicyError: gone")) == "error"

@@ -18,7 +18,8 @@ OPEN, CLOSE = -1.0, 1.0
 WIDE, SHUT = 0.04, 0.01  # finger aperture, m: observed open (>= 0.02) and observed closed
 
 
-def extract(x, a, q, config=ExtractionConfig()):
+def extract(x, a, q, config=None):
+    config = config or ExtractionConfig()
     x, a, q = (np.asarray(v, dtype=float) for v in (x, a, q))
     assert len(x) == len(a) == len(q), "test demo is malformed"
     eef = np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)

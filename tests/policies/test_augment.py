@@ -8,7 +8,14 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from glovla.policies.vla.augment import (  # noqa: E402
-    PRESETS, AugmentConfig, augment, get_preset, gray, procedural_textures, rotate_hue, shift,
+    PRESETS,
+    AugmentConfig,
+    augment,
+    get_preset,
+    gray,
+    procedural_textures,
+    rotate_hue,
+    shift,
 )
 
 

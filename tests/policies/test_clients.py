@@ -23,8 +23,7 @@ from glovla.gripper import LIBERO_OPEN  # noqa: E402
 from glovla.policies import msgpack_numpy  # noqa: E402
 from glovla.policies.base import BasePolicy  # noqa: E402
 from glovla.policies.clients import PolicyConnectionError, RemotePolicyError  # noqa: E402
-from glovla.policies.clients.openpi import (OpenPIClientPolicy, from_openpi_obs, resize_with_pad,  # noqa: E402
-                                            to_openpi_obs)
+from glovla.policies.clients.openpi import OpenPIClientPolicy, from_openpi_obs, resize_with_pad, to_openpi_obs  # noqa: E402
 from glovla.policies.server import PolicyServer, ZeroPolicy, make_served_policy, serve_main  # noqa: E402
 
 pytestmark = pytest.mark.timeout(60)

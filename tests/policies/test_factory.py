@@ -63,8 +63,27 @@ def test_remote_clients_are_built_without_connecting_and_cached():
     assert a["grasp"] is b["grasp"] and a["place"] is b["place"]
     with pytest.raises(ValueError, match="port must be an integer"):
         make_policies("fullvla", "openpi://127.0.0.1:99999", sim=None)
+    for spec in ("openpi://127.0.0.1:0", "gr00t://127.0.0.1:0"):  # not silently the default port
+        with pytest.raises(ValueError, match="port 0 names no server"):
+            make_policies("fullvla", spec, sim=None)
+    assert make_policies("fullvla", "openpi://127.0.0.1", sim=None)["full"].uri.endswith(":8000")  # no port: default
 
 
 def test_lerobot_spec_fails_clearly_without_a_checkpoint(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a LeRobot pretrained_model directory"):
         make_policies("fullvla", f"lerobot:{tmp_path}", sim=None)
+
+
+def test_the_scheme_registry_drives_parsing_help_and_serving():
+    from glovla.policies.factory import REGISTRY, scheme, servable_schemes, spec_help
+
+    assert [s.name for s in REGISTRY] == ["ckpt", "openpi", "gr00t", "lerobot", "oracle", "expert"]
+    assert scheme("vla:x").name == "ckpt" and scheme("  oracle ").name == "oracle"
+    assert scheme("oracle").privileged and not scheme("openpi://h:1").privileged
+    assert spec_help() == "ckpt:PATH | openpi://HOST:PORT | gr00t://HOST:PORT | lerobot:PATH | oracle | expert"
+    assert "oracle" not in spec_help(servable_only=True)
+    assert servable_schemes() == ("ckpt:PATH", "vla:PATH", "openpi://HOST:PORT", "gr00t://HOST:PORT", "lerobot:PATH")
+    with pytest.raises(ValueError, match="missing its argument"):
+        scheme("ckpt:")
+    with pytest.raises(ValueError, match="unknown policy spec"):
+        scheme("oracle2")

@@ -4,6 +4,7 @@ Runs on a synthetic dataset written in our demo layout, so no simulator is neede
 """
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -28,7 +29,8 @@ def _demo(T, rng, gripper_flip):
             "eef_quat": quat, "gripper_qpos": rng.uniform(0, 0.04, (T, 2)), "joint_pos": np.zeros((T, 7)),
             "object_center": np.zeros((T, 3)), "basket_center": np.zeros((T, 3)),
             # the images encode progress through the demo, so the actions are learnable from pixels
-            "image": np.broadcast_to(np.linspace(0, 255, T).astype(np.uint8)[:, None, None, None], (T, 32, 32, 3)).copy(),
+            "image": np.broadcast_to(np.linspace(0, 255, T).astype(np.uint8)[:, None, None, None],
+                                     (T, 32, 32, 3)).copy(),
             "wrist_image": rng.integers(0, 255, (T, 32, 32, 3), dtype=np.uint8)}
 
 
@@ -86,6 +88,14 @@ def test_held_out_init_states_are_left_out(dataset, tmp_path):
     assert s["samples"] == 25 and s["held_out_init_states"] == [2]
     cfg = json.loads((tmp_path / "ck" / "config.json").read_text())
     assert cfg["train"]["held_out_init_states"] == [2]
+    assert cfg["train"]["extraction"] is None  # full demos, not clips: no radii for Eq. 12
+    clips = tmp_path / "clips.hdf5"  # the same demos as a grasp clip file
+    shutil.copy(dataset, clips)
+    with h5py.File(clips, "a") as f:
+        f["data"].attrs.update({"phase": "grasp", "r_o": 0.2, "r_b": 0.3})
+    train([clips], tmp_path / "ck2", TrainConfig(steps=1, batch_size=4, horizon=4), progress=False)
+    cfg = json.loads((tmp_path / "ck2" / "config.json").read_text())
+    assert cfg["train"]["extraction"] == {"phase": "grasp", "r_o": 0.2, "r_b": 0.3}
 
 
 def test_index_set_spec():
@@ -153,15 +163,15 @@ def test_bad_checkpoints_fail_clearly(dataset, tmp_path):
 def test_rot6d_state_features_are_continuous_where_axis_angle_jumps():
     """LIBERO's gripper points down: a rotation of ~pi. Two orientations 4 deg apart on either
     side of pi have axis-angles ~6 apart; their 6D features stay close."""
+    from glovla.geometry import axis_angle_from_xyzw
     from glovla.policies.vla.model import state_features
-    from glovla.sim.env import quat_to_axis_angle
 
     def state(angle_deg):  # a rotation of angle_deg about a horizontal axis, as the simulator
         u = np.array([0.707, 0.707, 0.0]) / np.linalg.norm([0.707, 0.707, 0.0])  # reports it: w >= 0
         h = np.deg2rad(angle_deg) / 2
         q = np.r_[np.sin(h) * u, np.cos(h)]  # xyzw
         q = q if q[3] >= 0 else -q
-        return np.r_[0.1, 0.2, 0.3, quat_to_axis_angle(q), 0.04, -0.04]
+        return np.r_[0.1, 0.2, 0.3, axis_angle_from_xyzw(q), 0.04, -0.04]
 
     a, b = state(178.0), state(182.0)  # 4 deg apart, on either side of pi
     raw_a, raw_b = state_features(a, "axis_angle"), state_features(b, "axis_angle")
@@ -222,8 +232,7 @@ def test_the_augmentation_recipe_is_stored_in_the_checkpoint_and_reloaded(datase
 
 
 def test_the_plain_recipe_reproduces_the_first_recipe_batches():
-    from glovla.policies.vla.augment import PRESETS, shift
-    from glovla.policies.vla.train import augment_batch, to_tensor_images
+    from glovla.policies.vla.augment import PRESETS, augment_batch, shift, to_tensor_images
 
     imgs = np.random.default_rng(3).integers(0, 255, (6, 32, 32, 3), dtype=np.uint8)
     rng_a, rng_b = np.random.default_rng([0, 7]), np.random.default_rng([0, 7])
@@ -260,7 +269,8 @@ def test_a_wrist_only_network_ignores_the_agentview(dataset, tmp_path):
     wri = torch.rand(1, 3, 32, 32)
     with torch.no_grad():
         torch.testing.assert_close(m(torch.zeros(1, 3, 32, 32), wri, *args), m(torch.rand(1, 3, 32, 32), wri, *args))
-        assert (m(torch.zeros(1, 3, 32, 32), torch.rand(1, 3, 32, 32), *args) - m(torch.zeros(1, 3, 32, 32), wri, *args)).abs().max() > 1e-4
+        zero = torch.zeros(1, 3, 32, 32)
+        assert (m(zero, torch.rand(1, 3, 32, 32), *args) - m(zero, wri, *args)).abs().max() > 1e-4
     train([dataset], tmp_path / "w", TrainConfig(steps=2, batch_size=4, horizon=4, cameras=("wrist",)), progress=False)
     loaded, cfg = load_checkpoint(tmp_path / "w")
     assert loaded.cfg.cameras == ("wrist",) and cfg["model"]["cameras"] == ["wrist"]

@@ -92,6 +92,10 @@ class SceneSpecError(ValueError):
     """A scene spec that cannot be used; the message names the scene and the field."""
 
 
+class SceneBuildError(RuntimeError):
+    """A scene that cannot be built for a task or an init state (e.g. no collision-free pose)."""
+
+
 @dataclass(frozen=True)
 class Perturbation:
     """One perturbation of a scene.

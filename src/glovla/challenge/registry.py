@@ -22,10 +22,11 @@ from glovla.challenge.perturbations import (
     SceneSpecError,
     parse_scene,
 )
+from glovla.constants import CLEAN_SCENE
 
 #: The clean scene (no perturbation); accepted wherever a scene id is, so clean LIBERO-Object is
 #: one more column of the same tables.
-CLEAN = "clean"
+CLEAN = CLEAN_SCENE
 
 
 def _scene_dir():

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from glovla.constants import PROMPT
-from glovla.policies.base import Policy, check_actions
+from glovla.control.chunking import ChunkBroker
+from glovla.policies.base import Policy
 
 
 class FullVLAController:
@@ -24,17 +24,13 @@ class FullVLAController:
     mode = "full"
 
     def __init__(self, policy: Policy, instruction: str, n_act: int = 8):
-        if not isinstance(policy, Policy):
-            raise TypeError(f"policy must implement infer(obs) and reset(), got {type(policy).__name__}")
-        if not (isinstance(n_act, int) and n_act >= 1):
-            raise ValueError(f"n_act must be an int >= 1, got {n_act!r}")
+        self._broker = ChunkBroker(policy, n_act, who="FullVLA policy")
         self.policy = policy
         self.instruction = instruction
         self.n_act = n_act
 
     def reset(self, obs: dict) -> None:
-        self.policy.reset()
-        self._queue: list[np.ndarray] = []
+        self._broker.reset()
         self.t = 0
         self.queries = 0
         self.steps_per_mode = {"full": 0}
@@ -50,15 +46,11 @@ class FullVLAController:
         return self.mode
 
     def needs_pixels(self) -> bool:
-        return not self._queue
+        return self._broker.empty
 
     def act(self, obs: dict) -> np.ndarray:
-        if not self._queue:
-            query = dict(obs)
-            query[PROMPT] = self.instruction
-            chunk = check_actions(self.policy.infer(query)["actions"], who="FullVLA policy")
-            self.queries += 1
-            self._queue = list(chunk[: self.n_act])
+        action, queried = self._broker.next(obs, self.instruction)
+        self.queries += int(queried)
         self.steps_per_mode["full"] += 1
         self.t += 1
-        return self._queue.pop(0)
+        return action

@@ -26,9 +26,10 @@ import enum
 
 import numpy as np
 
-from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER, PROMPT
+from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER
+from glovla.control.chunking import ChunkBroker
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
-from glovla.policies.base import Policy, check_actions
+from glovla.policies.base import Policy
 
 
 class Mode(str, enum.Enum):
@@ -91,6 +92,7 @@ class HybridPolicy:
                 raise ValueError(f"{name} must be a non-empty string, got {s!r}")
         self.config = config
         self._policies = {Mode.GRASP: grasp_policy, Mode.PLACE: place_policy}
+        self._brokers = {m: ChunkBroker(p, config.n_act, who=f"{m.value} policy") for m, p in self._policies.items()}
         self._instructions = {Mode.GRASP: grasp_instruction, Mode.PLACE: place_instruction}
         self._budgets = {Mode.APP: config.N_app, Mode.GRASP: config.N_grasp,
                          Mode.TRANS: config.N_trans, Mode.PLACE: config.N_place}
@@ -103,9 +105,8 @@ class HybridPolicy:
         self.t = 0
         self.mode = Mode.APP
         self.t_mode = 0  # t_m, the entry time of the current mode
-        self._queue: list[np.ndarray] = []
-        for p in self._policies.values():
-            p.reset()
+        for b in self._brokers.values():
+            b.reset()
         self.steps_per_mode = {m.value: 0 for m in _NEXT}
         self.queries = 0
         self.mode_timeline: list[tuple[int, str]] = [(0, Mode.APP.value)]
@@ -122,7 +123,7 @@ class HybridPolicy:
 
         Call it after :meth:`advance`, which may have just entered a learned mode.
         """
-        return self.mode in _LEARNED and not self._queue
+        return self.mode in _LEARNED and self._brokers[self.mode].empty
 
     def _target(self, obs: dict) -> np.ndarray:
         """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""
@@ -167,7 +168,8 @@ class HybridPolicy:
             self.exits.append({"t": self.t, "mode": self.mode.value, "guard": guard})
             self.mode = _NEXT[self.mode]
             self.t_mode = self.t
-            self._queue = []  # a learned mode re-queries its policy on entry
+            for b in self._brokers.values():  # a learned mode re-queries its policy on entry
+                b.clear()
             self.mode_timeline.append((self.t, self.mode.value))
         return self.mode
 
@@ -181,14 +183,8 @@ class HybridPolicy:
         if self.mode is Mode.END:
             raise RuntimeError("the episode has ended (mode 'end'); call reset(obs) to start another")
         if self.mode in _LEARNED:
-            if not self._queue:
-                query = dict(obs)
-                query[PROMPT] = self._instructions[self.mode]
-                reply = self._policies[self.mode].infer(query)
-                chunk = check_actions(reply["actions"], who=f"{self.mode.value} policy")
-                self.queries += 1
-                self._queue = list(chunk[: self.config.n_act])
-            action = self._queue.pop(0)
+            action, queried = self._brokers[self.mode].next(obs, self._instructions[self.mode])
+            self.queries += int(queried)
         else:
             action = controller_action(
                 self._target(obs), _vec3(obs, EEF_POS), self.config.K_p, self.config.S,

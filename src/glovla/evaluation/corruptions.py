@@ -72,7 +72,8 @@ def _occlude(img, frac=0.2):
     cell = max(2, side // 6)
     yy, xx = np.mgrid[0:side, 0:side]
     checker = ((yy // cell + xx // cell) % 2).astype(np.float32)
-    out[:side, :side] = (checker[..., None] * np.array([230, 60, 40]) + (1 - checker[..., None]) * np.array([40, 40, 200]))
+    c = checker[..., None]
+    out[:side, :side] = c * np.array([230, 60, 40]) + (1 - c) * np.array([40, 40, 200])
     return out
 
 

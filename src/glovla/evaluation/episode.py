@@ -19,14 +19,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from glovla import constants as K
+from glovla.constants import METHODS
 from glovla.control.fullvla import FullVLAController
 from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
+from glovla.evaluation.records import EpisodeRecord
 from glovla.policies.base import Policy
 from glovla.policies.wrappers import TimedPolicy
+from glovla.scenes import suite_of
 from glovla.sim import LiberoSim, get_task
-
-METHODS = ("glovla", "fullvla")
+from glovla.sim.scene import is_clean
 
 
 @dataclass(frozen=True)
@@ -40,7 +42,7 @@ class EpisodeConfig:
         record_video: render the agentview on every step and return the frames.
     """
 
-    method: str = "glovla"
+    method: str = K.GLOVLA
     transport: TransportConfig = TransportConfig()
     max_steps: int | None = None
     record_video: bool = False
@@ -54,11 +56,11 @@ def build_controller(method: str, task, policies: dict[str, Policy], transport: 
     """The stepping controller for ``method``; ``policies`` holds ``grasp`` and ``place`` (glovla)
     or ``full`` (fullvla)."""
     task = get_task(task)
-    need = ("grasp", "place") if method == "glovla" else ("full",)
+    need = ("grasp", "place") if method == K.GLOVLA else ("full",)
     missing = [k for k in need if k not in policies]
     if missing:
         raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
-    if method == "glovla":
+    if method == K.GLOVLA:
         return HybridPolicy(policies["grasp"], policies["place"], transport,
                             task.grasp_instruction, task.place_instruction)
     return FullVLAController(policies["full"], task.instruction, n_act=transport.n_act)
@@ -76,12 +78,9 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     task = get_task(task)
     timed = {k: TimedPolicy(p) for k, p in policies.items()}
     max_steps = config.max_steps or task.suite_spec.max_steps
-    record = {
-        "suite": task.suite if scene in (None, "clean") else "libero_challenge", "scene": scene, "task": task.short_name, "init_index": int(init_index),
-        "seed": int(seed), "method": config.method, "policy_id": policy_id, "success": False, "steps": 0,
-        "steps_per_mode": {}, "mode_timeline": [], "policy_queries": 0, "policy_time_s": 0.0, "renders": 0,
-        "handoffs": [], "exits": [], "wall_s": 0.0, "error": None,
-    }
+    record = EpisodeRecord(suite=task.suite if is_clean(scene) else suite_of(scene), scene=scene,
+                           task=task.short_name, init_index=int(init_index), seed=int(seed),
+                           method=config.method, policy_id=policy_id)
     frames = []
     t0 = time.perf_counter()
     renders0 = sim.renders
@@ -107,20 +106,21 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
             sim.step(ctrl.act(obs))
             obs = sim.observe()
             success = sim.success()
-        record["success"] = bool(success)
+        record.success = bool(success)
     except Exception as exc:  # recorded, never silently counted as a plain failure
-        record["error"] = f"{type(exc).__name__}: {exc}"
-        record["traceback"] = traceback.format_exc(limit=8)
-    record["steps"] = int(sim.t) if sim.built else 0
+        record.error = f"{type(exc).__name__}: {exc}"
+        record.traceback = traceback.format_exc(limit=8)
+    record.steps = int(sim.t) if sim.built else 0
     if ctrl is not None and hasattr(ctrl, "steps_per_mode"):
-        record["steps_per_mode"] = dict(ctrl.steps_per_mode)
-        record["mode_timeline"] = [list(x) for x in ctrl.mode_timeline]
-        record["handoffs"] = [dict(h) for h in ctrl.handoffs]
-        record["exits"] = [dict(e) for e in ctrl.exits]
-    record["policy_queries"] = int(sum(p.queries for p in timed.values()))
-    record["policy_time_s"] = round(sum(p.seconds for p in timed.values()), 6)
-    record["renders"] = int(sim.renders - renders0 - video_renders)  # those the policies needed
-    record["wall_s"] = round(time.perf_counter() - t0, 4)
+        record.steps_per_mode = dict(ctrl.steps_per_mode)
+        record.mode_timeline = [list(x) for x in ctrl.mode_timeline]
+        record.handoffs = [dict(h) for h in ctrl.handoffs]
+        record.exits = [dict(e) for e in ctrl.exits]
+    record.policy_queries = int(sum(p.queries for p in timed.values()))
+    record.policy_time_s = round(sum(p.seconds for p in timed.values()), 6)
+    record.renders = int(sim.renders - renders0 - video_renders)  # those the policies needed
+    record.wall_s = round(time.perf_counter() - t0, 4)
+    out = record.to_dict()
     if config.record_video:
-        record["video"] = np.asarray(frames)
-    return record
+        out["video"] = np.asarray(frames)  # frames, (T, S, S, 3) uint8; the caller writes the GIF
+    return out

@@ -12,6 +12,7 @@ import html
 import re
 from pathlib import Path
 
+from glovla.constants import CLEAN_SCENE, FULLVLA, GLOVLA
 from glovla.evaluation.tables import METHOD_LABEL
 from glovla.io import atomic_path
 
@@ -58,9 +59,9 @@ def video_pairs(records: list[dict], roots: dict[int, Path], limit: int = 12) ->
         if r.get("video") and not r.get("error"):
             root = roots.get(id(r))
             if root is not None and (root / r["video"]).is_file():
-                key = (r.get("scene") or "clean", r["task"], int(r["init_index"]))
+                key = (r.get("scene") or CLEAN_SCENE, r["task"], int(r["init_index"]))
                 by.setdefault(key, {})[r["method"]] = {"path": root / r["video"], "success": bool(r["success"])}
-    pairs = [{"key": k, **v} for k, v in sorted(by.items()) if "fullvla" in v and "glovla" in v]
+    pairs = [{"key": k, **v} for k, v in sorted(by.items()) if FULLVLA in v and GLOVLA in v]
     return pairs[:limit]
 
 
@@ -88,7 +89,7 @@ def write_html(out, tables: dict, plots: list[Path], pairs: list[dict], sources:
     for pr in pairs:
         scene, task, init = pr["key"]
         figs = []
-        for m in ("fullvla", "glovla"):
+        for m in (FULLVLA, GLOVLA):
             ok = pr[m]["success"]
             figs.append(f"<figure><img alt='{m} {scene} {task} {init}' src='{_data_uri(pr[m]['path'], 'image/gif')}'>"
                         f"<figcaption>{METHOD_LABEL[m]}: <span class='{'ok' if ok else 'fail'}'>"

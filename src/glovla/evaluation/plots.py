@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
+from glovla.constants import FULLVLA, GLOVLA
 from glovla.evaluation.tables import METHOD_LABEL, METHODS, group_stats, type_task_stats
 from glovla.io import atomic_path
 from glovla.sim import get_task
+from glovla.sim.scene import is_clean
 
-COLORS = {"fullvla": "#9e9e9e", "glovla": "#1f77b4"}
+COLORS = {FULLVLA: "#9e9e9e", GLOVLA: "#1f77b4"}
 
 
 def _plt():
@@ -82,7 +84,7 @@ def plot_heatmaps(records: list[dict], out) -> Path | None:
         return None
     plt = _plt()
     panels = [(METHOD_LABEL[m], mats[m], "viridis", (0, 100)) for m in METHODS]
-    panels.append(("GloVLA - FullVLA", mats["glovla"] - mats["fullvla"], "RdBu", (-100, 100)))
+    panels.append(("GloVLA - FullVLA", mats[GLOVLA] - mats[FULLVLA], "RdBu", (-100, 100)))
     fig, axes = plt.subplots(1, 3, figsize=(4.2 * 3, 0.42 * len(tasks) + 1.8), constrained_layout=True)
     labels = [get_task(t).object_label for t in tasks]
     for ax, (title, a, cmap, (lo, hi)) in zip(axes, panels, strict=True):
@@ -103,7 +105,7 @@ def plot_heatmaps(records: list[dict], out) -> Path | None:
 def plot_clean(records: list[dict], out) -> Path | None:
     acc: dict[tuple, list[bool]] = {}
     for r in records:
-        if r.get("scene") in (None, "clean") and not r.get("error"):
+        if is_clean(r.get("scene")) and not r.get("error"):
             acc.setdefault((r["method"], r["task"]), []).append(bool(r["success"]))
     if not acc:
         return None

@@ -12,48 +12,36 @@ the same command skips episodes already recorded without error and retries those
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from glovla.evaluation.records import EpisodeRecord, read_record
 from glovla.expert.rollout import episode_seed
+from glovla.io import JsonlStore
 from glovla.parallel import run_jobs, worker_state
+from glovla.scenes import suite_of
 from glovla.sim import get_task
 
 EPISODES_PER_RUN = 10
-
-
-def suite_of(scene: str | None) -> str:
-    """``libero_object`` for the clean scene, ``libero_challenge`` for a challenge scene."""
-    return "libero_object" if scene in (None, "clean") else "libero_challenge"
 
 
 def episode_key(r: dict) -> tuple:
     return (r["suite"], r.get("scene"), r["task"], int(r["init_index"]), r["method"], r["policy_id"])
 
 
-class RecordStore:
-    """Append-only JSON-lines store; a torn last line (crash mid-write) is ignored on load."""
+class RecordStore(JsonlStore):
+    """The episode records of one evaluation directory, ``DIR/records.jsonl``.
+
+    A :class:`glovla.io.JsonlStore` whose rows are read into the current record schema
+    (:func:`glovla.evaluation.records.read_record`): lines that are not records are skipped and
+    listed in :attr:`unreadable`; a torn last line (a crash mid-write) is ignored.
+    """
 
     def __init__(self, out_dir, name: str = "records.jsonl"):
         self.dir = Path(out_dir)
-        self.dir.mkdir(parents=True, exist_ok=True)
-        self.path = self.dir / name
-
-    def load(self) -> list[dict]:
-        if not self.path.is_file():
-            return []
-        rows = []
-        with open(self.path, encoding="utf-8") as fh:
-            for line in fh:
-                if line.endswith("\n"):
-                    try:
-                        rows.append(json.loads(line))
-                    except json.JSONDecodeError:
-                        pass
-        return rows
+        super().__init__(self.dir / name, reader=read_record)
 
     def latest(self) -> dict[tuple, dict]:
         """The last record per episode key."""
@@ -61,19 +49,6 @@ class RecordStore:
         for r in self.load():
             out[episode_key(r)] = r
         return out
-
-    def append(self, record: dict) -> None:
-        line = json.dumps(record, sort_keys=True) + "\n"
-        with open(self.path, "a+b") as fh:
-            # after a crash mid-write the file ends in a torn line: end it first, or this record
-            # would be glued to it and lost with it on the next load
-            if fh.seek(0, os.SEEK_END) > 0:
-                fh.seek(-1, os.SEEK_END)
-                if fh.read(1) != b"\n":
-                    line = "\n" + line
-            fh.write(line.encode("utf-8"))
-            fh.flush()
-            os.fsync(fh.fileno())
 
 
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
@@ -133,19 +108,18 @@ def eval_job(job: dict) -> dict:
     """Worker entry point: one episode (the worker keeps its simulator and policies)."""
     from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.policies.factory import make_policies
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import worker_simulator
 
     st = worker_state()
-    if st.get("eval_sim") is None or st["eval_sim"].config.image_size != job["image_size"]:
-        st["eval_sim"] = LiberoSim(SimConfig(image_size=job["image_size"]))
-    sim = st["eval_sim"]
+    sim = worker_simulator(job["image_size"])
     try:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))
     except Exception as exc:  # a policy that cannot be built is an error record, not a crash
-        return {"suite": suite_of(job["scene"]), "scene": job["scene"], "task": job["task"], "init_index": job["init_index"],
-                "seed": job["seed"], "method": job["method"], "policy_id": job["policy_id"], "success": False,
-                "error": f"{type(exc).__name__}: {exc}", "run": job["run"]}
+        return EpisodeRecord(suite=suite_of(job["scene"]), scene=job["scene"], task=job["task"],
+                             init_index=job["init_index"], seed=job["seed"], method=job["method"],
+                             policy_id=job["policy_id"], error=f"{type(exc).__name__}: {exc}",
+                             run=job["run"], image_size=job["image_size"]).to_dict()
     if job.get("corruption"):
         from glovla.evaluation.corruptions import CorruptedView
 
@@ -189,9 +163,14 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     ``max_batch``: most episodes one worker runs back to back before their records are written
     (episodes of one task and scene go to one worker; a crash loses at most this many per worker).
     """
+    store = RecordStore(out_dir)
+    with store.locked():  # two evaluations into one directory would run the same episodes twice
+        return _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch)
+
+
+def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch):
     from tqdm import tqdm
 
-    store = RecordStore(out_dir)
     done = store.latest()
     jobs = [dict(j) for j in jobs]
     for j in jobs:

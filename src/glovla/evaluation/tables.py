@@ -17,23 +17,33 @@ from __future__ import annotations
 
 import csv
 import io
-import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from glovla.constants import FULLVLA, GLOVLA, METHOD_LABEL
 from glovla.evaluation.protocol import RecordStore, summarize
 from glovla.sim import get_task
+from glovla.sim.scene import is_clean
 
 
 def load_records(dirs) -> list[dict]:
-    """Latest record per episode from each ``DIR/records.jsonl``; errors are kept (flagged)."""
+    """Latest record per episode from each ``DIR/records.jsonl``; errors are kept (flagged).
+
+    Lines that are not records are left out with a warning on stderr that names the file, how
+    many, and the first reason.
+    """
     out = []
     for d in dirs:
-        store = RecordStore(d)
-        if not store.path.is_file():
+        if not (Path(d) / "records.jsonl").is_file():
             raise FileNotFoundError(f"{d}: no records.jsonl (is it a glovla eval output directory?)")
+        store = RecordStore(d)
         out.extend(store.latest().values())
+        if store.unreadable:
+            line, why = store.unreadable[0]
+            print(f"glovla: warning: {store.path}: {len(store.unreadable)} lines are not episode records and are "
+                  f"left out (line {line}: {why})", file=sys.stderr)
     return out
 
 
@@ -53,15 +63,15 @@ def table1(records: list[dict]) -> dict:
     header = ["task", "FullVLA", "GloVLA", "Δ (points)"]
     body = []
     for task in sorted(rows, key=lambda t: get_task(t).index):
-        f, g = rows[task].get("fullvla"), rows[task].get("glovla")
+        f, g = rows[task].get(FULLVLA), rows[task].get(GLOVLA)
         fm = f["success_mean"] if f else None
         gm = g["success_mean"] if g else None
         diff = f"{gm - fm:+.1f}" if fm is not None and gm is not None else "-"
         body.append([get_task(task).object_label.title(), _fmt(fm, f and f["success_std"]),
                      _fmt(gm, g and g["success_std"]), diff])
     means = {m: [rows[t][m]["success_mean"] for t in rows if m in rows[t] and rows[t][m]["success_mean"] is not None]
-             for m in ("fullvla", "glovla")}
-    avg = [float(np.mean(v)) if v else None for v in (means["fullvla"], means["glovla"])]
+             for m in (FULLVLA, GLOVLA)}
+    avg = [float(np.mean(v)) if v else None for v in (means[FULLVLA], means[GLOVLA])]
     body.append(["**Average**", _fmt(avg[0], None), _fmt(avg[1], None),
                  f"{avg[1] - avg[0]:+.1f}" if None not in avg else "-"])
     return {"title": "Table I: LIBERO-Object, FullVLA vs GloVLA (success %, mean ± std over runs)",
@@ -76,7 +86,7 @@ def cost_table(records: list[dict]) -> dict:
     # episodes recorded as video also rendered a frame on every step: their wall time is not the
     # method's, so they are left out of the cost averages (but counted in episodes and errors)
     has_plain = any(not r.get("video") for r in records)
-    for m in ("fullvla", "glovla"):
+    for m in (FULLVLA, GLOVLA):
         rs = [r for r in records if r["method"] == m]
         ok = [r for r in rs if not r.get("error") and not (has_plain and r.get("video"))]
         if not rs:
@@ -140,7 +150,7 @@ def failure_table(records: list[dict]) -> dict:
     keys = list(FAILURE_COLUMNS)
     counts: dict[str, dict[str, int]] = {}
     for r in records:
-        if r["method"] != "glovla":
+        if r["method"] != GLOVLA:
             continue
         row = counts.setdefault(r["task"], {"episodes": 0, **{k: 0 for k in keys}})
         row["episodes"] += 1
@@ -161,8 +171,7 @@ def failure_table(records: list[dict]) -> dict:
 
 
 # ------------------------------------------------------------------------------ LIBERO-Challenge
-METHODS = ("fullvla", "glovla")
-METHOD_LABEL = {"fullvla": "FullVLA", "glovla": "GloVLA"}
+METHODS = (FULLVLA, GLOVLA)  # display order: the baseline first
 
 
 def _mean_std(v: list[float]) -> tuple[float | None, float | None]:
@@ -175,7 +184,7 @@ def scene_task_rates(records: list[dict]) -> dict[tuple, float]:
     """``{(method, scene, task): success %}`` over the error-free challenge episodes."""
     acc: dict[tuple, list[bool]] = {}
     for r in records:
-        if r.get("scene") in (None, "clean") or r.get("error"):
+        if is_clean(r.get("scene")) or r.get("error"):
             continue
         acc.setdefault((r["method"], r["scene"], r["task"]), []).append(bool(r["success"]))
     return {k: 100.0 * float(np.mean(v)) for k, v in acc.items()}
@@ -292,7 +301,8 @@ def to_csv(t: dict) -> str:
 
 def to_latex(t: dict) -> str:
     def esc(c):
-        return c.replace("**", "").replace("%", r"\%").replace("±", r"$\pm$").replace("Δ", r"$\Delta$").replace("_", r"\_")
+        c = c.replace("**", "").replace("%", r"\%").replace("±", r"$\pm$")
+        return c.replace("Δ", r"$\Delta$").replace("_", r"\_")
 
     cols = "l" + "c" * (len(t["header"]) - 1)
     lines = [r"\begin{tabular}{" + cols + "}", r"\toprule", " & ".join(esc(h) for h in t["header"]) + r" \\",
@@ -300,47 +310,3 @@ def to_latex(t: dict) -> str:
     lines += [" & ".join(esc(c) for c in r) + r" \\" for r in t["rows"]]
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
-
-
-def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict:
-    """Write the tables (.md, .csv, .tex), the plots (.png) and ``report.html`` into ``out_dir``.
-
-    Returns the tables; ``out_dir/report.html`` embeds tables, plots and up to ``max_videos``
-    FullVLA | GloVLA video pairs (episodes recorded with ``glovla eval --videos K``).
-    """
-    from glovla.io import atomic_path
-
-    roots: dict[int, Path] = {}
-    records = []
-    for d in dirs:
-        rs = load_records([d])
-        for r in rs:
-            roots[id(r)] = Path(d)
-        records.extend(rs)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tables = {"table1": table1(records), "cost": cost_table(records)}
-    if any(r["method"] == "glovla" for r in records):
-        tables["failures"] = failure_table(records)
-    if any(r.get("scene") not in (None, "clean") for r in records):
-        tables["table2"] = table2(records)
-        tables["table3"] = table3(records)
-    for name, t in tables.items():
-        for ext, fn in (("md", to_markdown), ("csv", to_csv), ("tex", to_latex)):
-            with atomic_path(out / f"{name}.{ext}") as tmp:
-                tmp.write_text(fn(t))
-    with atomic_path(out / "tables.json") as tmp:
-        tmp.write_text(json.dumps(tables, indent=2, ensure_ascii=False))
-    if html:
-        from glovla.evaluation import plots
-        from glovla.evaluation.html import video_pairs, write_html
-
-        pdir = out / "plots"
-        pdir.mkdir(exist_ok=True)
-        made = [plots.plot_clean(records, pdir / "clean_per_task.png"),
-                plots.plot_groups(records, pdir / "challenge_groups.png"),
-                plots.plot_heatmaps(records, pdir / "challenge_heatmaps.png")]
-        counts = {"episodes": len(records), "errors": sum(1 for r in records if r.get("error"))}
-        write_html(out / "report.html", tables, [p for p in made if p is not None],
-                   video_pairs(records, roots, limit=max_videos), [str(d) for d in dirs], counts)
-    return tables

@@ -38,9 +38,9 @@ class DemoFileError(ValueError):
 
 
 def _obs_arrays(arr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    from glovla.sim.env import quat_to_axis_angle
+    from glovla.geometry import axis_angle_from_xyzw
 
-    ori = np.array([quat_to_axis_angle(q) for q in arr["eef_quat"]])
+    ori = np.array([axis_angle_from_xyzw(q) for q in arr["eef_quat"]])
     out = {
         "ee_pos": arr["eef_pos"],
         "ee_ori": ori,
@@ -75,7 +75,8 @@ def file_attrs(task, image_size: int) -> dict[str, str]:
     }
     return {
         "env_args": json.dumps(env_args),
-        "problem_info": json.dumps({"problem_name": "libero_floor_manipulation", "language_instruction": task.instruction}),
+        "problem_info": json.dumps({"problem_name": "libero_floor_manipulation",
+                                    "language_instruction": task.instruction}),
         "bddl_file_content": bddl_path.read_text(),
         "suite": task.suite,
         "task": task.short_name,
@@ -218,6 +219,9 @@ def replay(path: str | Path, sim=None, tol: float = 1e-6) -> dict:
     """
     from glovla.sim import LiberoSim, get_task
 
+    with open_demos(path) as f:
+        if not demo_names(f):
+            raise DemoFileError(f"{path}: no demos under 'data' (nothing to replay)")
     sim = sim or LiberoSim()
     rows = []
     with open_demos(path) as f:

@@ -9,8 +9,8 @@ import numpy as np
 
 from glovla import constants as K
 from glovla.expert.scripted import ScriptedExpert
-from glovla.parallel import worker_state
-from glovla.sim import LiberoSim, SimConfig, get_task
+from glovla.scenes import worker_simulator
+from glovla.sim import LiberoSim, get_task
 
 
 def episode_seed(base_seed: int, task_index: int, init_index: int) -> int:
@@ -66,7 +66,7 @@ def run_expert_episode(
     traj = Trajectory() if record else None
     success, after = False, 0
     steps = 0
-    for steps in range(1, max_steps + 1):
+    for steps in range(1, max_steps + 1):  # noqa: B007 - the count is read after the loop
         if record and pixels:
             obs = sim.observe(pixels=True)
         action = expert.infer(obs)["actions"][0]
@@ -104,16 +104,9 @@ def run_expert_episode(
     return result, traj
 
 
-def _worker_sim(image_size: int = 128) -> LiberoSim:
-    st = worker_state()
-    if st.get("sim") is None or st["sim"].config.image_size != image_size:
-        st["sim"] = LiberoSim(SimConfig(image_size=image_size))
-    return st["sim"]
-
-
 def expert_eval_job(job: dict) -> dict:
     """Worker entry point for ``glovla expert eval`` (JSON in, JSON out)."""
-    sim = _worker_sim()
+    sim = worker_simulator()
     result, _ = run_expert_episode(sim, job["task"], job["init_index"], job["seed"])
     return result
 
@@ -135,10 +128,9 @@ def summarize(results: list[dict]) -> dict[str, dict]:
 def demo_job(job: dict) -> dict:
     """Worker entry point for ``glovla demos generate``: record one episode into a shard file."""
     from glovla.expert.recording import file_attrs, write_demos
-
     from glovla.expert.scripted import ExpertConfig
 
-    sim = _worker_sim(job["image_size"])
+    sim = worker_simulator(job["image_size"])
     config = ExpertConfig(**job.get("expert", {}))
     result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True,
                                       config=config)
@@ -153,7 +145,7 @@ def generate_demos(
     task,
     num: int,
     out_dir,
-    image_size: int = 128,
+    image_size: int = K.SIM_IMAGE_SIZE,
     seed: int = 0,
     workers: int = 1,
     progress: bool = True,

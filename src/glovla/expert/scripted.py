@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from glovla import constants as K
+from glovla.geometry import Rotation, rot_z, rotvec_between, xy_box_distance
 from glovla.gripper import LIBERO_CLOSE, LIBERO_OPEN
 from glovla.policies.base import BasePolicy
 
@@ -47,9 +48,7 @@ class ExpertConfig:
     finger_reach_m: float = 0.05  #: half-distance between open fingertips incl. pads, m
     max_grasp_width_m: float = 0.072  #: widest object extent the open gripper closes on, m
     #: fit margin per side, (max_grasp_width_m - extent) / 2, below which a grasp is penalized by
-    #: the shortfall, m. Without it the expert turned the cream cheese box 22.5 deg beside a
-    #: neighbour (0.070 m across the fingers: it barely fits) instead of shifting its grasp along
-    #: the box; no learned policy fitted it through.
+    #: the shortfall, m (why: docs/notes/expert.md)
     min_fit_margin_m: float = 0.005
     min_clearance_m: float = 0.03  #: fingertip clearance to neighbours below which the expert yaws
     k_rot: float = 0.6  #: gain holding the start orientation, a_rot = clip(k_rot * err / 0.5 rad)
@@ -59,10 +58,8 @@ class ExpertConfig:
     hover_above_top_range: tuple[float, float] = (0.06, 0.10)  #: hover height above object top, m
     grasp_height_frac_range: tuple[float, float] = (0.45, 0.65)  #: grasp height / object height
     grasp_min_above_floor: float = 0.014  #: lowest grip-site height above the object bottom, m
-    #: deepest grip site below the object's top, m. The hand's collision box is 0.033 m above the
-    #: site (measured in LIBERO): deeper, the palm lands on a tall object's top - on ketchup the
-    #: descent used to stall there, sliding, for its whole 60-step budget before a timed close,
-    #: demos no policy can imitate (the picture does not change while the clock runs)
+    #: deepest grip site below the object's top, m; the hand's collision box is 0.033 m above the
+    #: site, so a deeper grip lands the palm on a tall object's top (docs/notes/expert.md)
     max_grasp_depth_m: float = 0.02
     place_offset_range: tuple[float, float] = (-0.02, 0.02)  #: place point xy offset from basket center, m
     release_above_rim_range: tuple[float, float] = (0.02, 0.05)  #: object bottom above basket rim, m
@@ -79,8 +76,7 @@ class ExpertConfig:
     close_steps: int = 12
     #: the fingers count as settled (closed on the object) when neither finger joint moved more
     #: than this in the last control step, m; then the lift starts at once. 0 disables it: the
-    #: expert waits the fixed ``close_steps`` (demos before 2026-12-15), which left ~8 identical
-    #: frames before the lift that a deterministic policy imitates by holding forever
+    #: expert waits the fixed ``close_steps`` (docs/notes/expert.md)
     close_settle_m: float = 2e-4
     close_min_steps: int = 3  #: steps the gripper closes before settling is tested
     release_steps: int = 12
@@ -88,39 +84,6 @@ class ExpertConfig:
 
 
 _PHASES = ("via", "hover", "pregrasp", "descend", "close", "lift", "carry", "lower", "release", "retreat", "done")
-
-
-def _axis_angle_between(r_target: np.ndarray, r_cur: np.ndarray) -> np.ndarray:
-    """World-frame axis-angle (3,) rad of the rotation taking ``r_cur`` to ``r_target``."""
-    r = r_target @ r_cur.T
-    cos = np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    if angle < 1e-6:
-        return np.zeros(3)
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * np.sin(angle))
-    return axis * angle
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _xy_box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-    """Distance in xy from point ``p`` to the axis-aligned box [lo, hi] (0 inside)."""
-    d = np.maximum(np.maximum(lo[:2] - p[:2], p[:2] - hi[:2]), 0.0)
-    return float(np.linalg.norm(d))
-
-
-def _quat_xyzw_to_mat(q) -> np.ndarray:
-    x, y, z, w = np.asarray(q, dtype=float)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 class ScriptedExpert(BasePolicy):
@@ -221,7 +184,7 @@ class ScriptedExpert(BasePolicy):
         others = list(self.sim.other_object_bounds().values())
         best, best_score, best_shift = 0.0, -np.inf, np.zeros(2)
         for dpsi in np.deg2rad([0.0, 45.0, -45.0, 90.0, -90.0, 22.5, -22.5, 67.5, -67.5]):
-            axis = _rot_z(dpsi)[:2, :2] @ axis0
+            axis = rot_z(dpsi)[:2, :2] @ axis0
             proj = corners @ axis
             width = float(proj.max() - proj.min())
             if width > c.max_grasp_width_m:
@@ -234,7 +197,7 @@ class ScriptedExpert(BasePolicy):
                     continue
                 grasp = center + shift * perp
                 tips = [grasp + s * c.finger_reach_m * axis for s in (-1.0, 1.0)]
-                clearance = min((_xy_box_distance(p, lo, hi) for p in tips for lo, hi in others), default=1.0)
+                clearance = min((xy_box_distance(p, lo, hi) for p in tips for lo, hi in others), default=1.0)
                 score = min(clearance, c.min_clearance_m) - tight - 1e-3 * abs(dpsi) - 0.05 * abs(shift)
                 if score > best_score:
                     best, best_score, best_shift = float(dpsi), score, shift * perp
@@ -246,12 +209,12 @@ class ScriptedExpert(BasePolicy):
     def infer(self, obs: dict) -> dict:
         c = self.config
         eef = np.asarray(obs[K.EEF_POS], dtype=float)
-        r_cur = _quat_xyzw_to_mat(obs[K.EEF_QUAT])
+        r_cur = Rotation.from_xyzw(obs[K.EEF_QUAT]).matrix()
         if self._r_hold is None:
             self._start = eef.copy()
             grasping_ahead = _PHASES.index(self.phase) <= _PHASES.index("pregrasp")
-            self._r_hold = (_rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_cur
-        rot = np.clip(c.k_rot * _axis_angle_between(self._r_hold, r_cur) / K.OSC_ROT_SCALE_RAD, -1.0, 1.0)
+            self._r_hold = (rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_cur
+        rot = np.clip(c.k_rot * rotvec_between(self._r_hold, r_cur) / K.OSC_ROT_SCALE_RAD, -1.0, 1.0)
         tg = self._targets(obs)
 
         def dist(key, xy_only=False):

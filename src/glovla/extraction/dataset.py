@@ -162,11 +162,19 @@ def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=Non
     from tqdm import tqdm
 
     config = config or ExtractionConfig()
+    demo_files = list(demo_files)
+    n_demos = 0
+    for path in demo_files:  # before anything is written: a file without demos makes no clip files
+        with open_demos(path) as f:
+            n_demos += len(demo_names(f))
+    if n_demos == 0:
+        raise DemoFileError(f"no demos in {[str(p) for p in demo_files]} (nothing to extract)")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     outputs = {ph: out_dir / f"{ph}_clips.hdf5" for ph in PHASES}
-    with atomic_path(outputs["grasp"], suffix=".hdf5.tmp") as tmp_g, atomic_path(outputs["place"], suffix=".hdf5.tmp") as tmp_p:
+    with (atomic_path(outputs["grasp"], suffix=".hdf5.tmp") as tmp_g,
+          atomic_path(outputs["place"], suffix=".hdf5.tmp") as tmp_p):
         with h5py.File(tmp_g, "w") as fg, h5py.File(tmp_p, "w") as fp:
             dst = {"grasp": fg.create_group("data"), "place": fp.create_group("data")}
             counts = {"grasp": 0, "place": 0}
@@ -176,7 +184,8 @@ def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=Non
                 with open_demos(path) as f:
                     task = task_of_file(f)
                     if first_attrs is None:
-                        first_attrs = {k: f["data"].attrs[k] for k in ("env_args", "bddl_file_content") if k in f["data"].attrs}
+                        first_attrs = {k: f["data"].attrs[k] for k in ("env_args", "bddl_file_content")
+                                       if k in f["data"].attrs}
                     names = demo_names(f)
                     for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
                         sig = demo_signals(f, name, task, sim=sim)

@@ -18,13 +18,105 @@ remote VLA gets the phase instruction as its prompt, so one server can play both
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import urlsplit
 
+from glovla.constants import GLOVLA
 from glovla.policies.base import Policy
 
-#: Spec schemes, for error messages and ``--help``.
-SCHEMES = ("ckpt:PATH", "vla:PATH", "openpi://HOST:PORT", "gr00t://HOST:PORT", "lerobot:PATH", "oracle", "expert")
+
+@dataclass(frozen=True)
+class Scheme:
+    """One kind of policy spec: how it is written, what it is, which roles it may fill, how to build it.
+
+    Attributes:
+        name: the scheme's name (``ckpt``).
+        prefixes: how a spec of this scheme starts (``("ckpt:", "vla:")``); a bare word
+            (``oracle``) has none and is matched whole.
+        usage: the spec's form for help and errors (``ckpt:PATH``).
+        help: what it is, one line.
+        roles: the roles it may fill: ``grasp``, ``place`` (GloVLA), ``full`` (FullVLA).
+        privileged: built per episode from the simulator's privileged state (never cached, never
+            served by ``glovla serve``).
+        build: ``(argument, sim, role, seed) -> Policy``; ``argument`` is the spec after its prefix.
+    """
+
+    name: str
+    prefixes: tuple[str, ...]
+    usage: str
+    help: str
+    roles: tuple[str, ...]
+    privileged: bool
+    build: Callable[[str, object, str, int], Policy]
+    aliases: tuple[str, ...] = ()  #: other spellings of ``usage`` (``vla:PATH``)
+
+    @property
+    def forms(self) -> tuple[str, ...]:
+        return (self.usage, *self.aliases)
+
+    def matches(self, spec: str) -> bool:
+        return spec.startswith(self.prefixes) if self.prefixes else spec == self.name
+
+
+def _ckpt(arg, sim, role, seed):
+    from glovla.policies.vla.policy import SmallVLAPolicy
+
+    return SmallVLAPolicy(arg)
+
+
+def _openpi(arg, sim, role, seed):
+    from glovla.policies.clients.openpi import OpenPIClientPolicy
+
+    return OpenPIClientPolicy(*_host_port(f"openpi://{arg}", 8000))
+
+
+def _gr00t(arg, sim, role, seed):
+    from glovla.policies.clients.gr00t import Gr00tClientPolicy
+
+    return Gr00tClientPolicy(*_host_port(f"gr00t://{arg}", 5555))
+
+
+def _lerobot(arg, sim, role, seed):
+    from glovla.policies.clients.lerobot import LeRobotPolicy
+
+    return LeRobotPolicy(arg)
+
+
+def _oracle(arg, sim, role, seed):
+    from glovla.policies.oracle import OracleLocalPolicy
+
+    return OracleLocalPolicy(sim, role, seed=seed)
+
+
+def _expert(arg, sim, role, seed):
+    from glovla.expert import ScriptedExpert
+
+    return ScriptedExpert(sim, seed=seed)
+
+
+_ALL_ROLES = ("grasp", "place", "full")
+
+#: Every policy scheme, in the order help lists them. Adding a backend is one entry here.
+REGISTRY: tuple[Scheme, ...] = (
+    Scheme("ckpt", ("ckpt:", "vla:"), "ckpt:PATH", "our small VLA from a checkpoint directory (vla:PATH is the same)",
+           _ALL_ROLES, False, _ckpt, aliases=("vla:PATH",)),
+    Scheme("openpi", ("openpi://",), "openpi://HOST:PORT", "an openpi websocket policy server (glovla serve too)",
+           _ALL_ROLES, False, _openpi),
+    Scheme("gr00t", ("gr00t://",), "gr00t://HOST:PORT", "a GR00T policy server (ZeroMQ request/reply)",
+           _ALL_ROLES, False, _gr00t),
+    Scheme("lerobot", ("lerobot:",), "lerobot:PATH", "a LeRobot pretrained_model directory, in process",
+           _ALL_ROLES, False, _lerobot),
+    Scheme("oracle", (), "oracle", "privileged scripted local policies (GloVLA only; an upper bound)",
+           ("grasp", "place"), True, _oracle),
+    Scheme("expert", (), "expert", "the privileged scripted expert as the full policy (FullVLA only)",
+           ("full",), True, _expert),
+)
+_BY_NAME = {s.name: s for s in REGISTRY}
+
+#: Spec forms, for error messages and ``--help``.
+SCHEMES = tuple(f for s in REGISTRY for f in s.forms)
 
 
 def _host_port(spec: str, default_port: int) -> tuple[str, int]:
@@ -32,63 +124,56 @@ def _host_port(spec: str, default_port: int) -> tuple[str, int]:
     if not u.hostname:
         raise ValueError(f"policy spec {spec!r}: expected {u.scheme}://HOST:PORT")
     try:
-        port = u.port or default_port
+        port = u.port
     except ValueError:
         raise ValueError(f"policy spec {spec!r}: the port must be an integer in [1, 65535]") from None
-    return u.hostname, port
+    if port == 0:  # not "any port": a client must name its server's port
+        raise ValueError(f"policy spec {spec!r}: port 0 names no server; give the port it listens on")
+    return u.hostname, default_port if port is None else port
+
+
+def scheme(spec: str) -> Scheme:
+    """The :class:`Scheme` of ``spec``; raises ``ValueError`` for an unknown or empty one."""
+    s = spec.strip()
+    for sch in REGISTRY:
+        if sch.matches(s):
+            prefix = next((p for p in sch.prefixes if s.startswith(p)), "")
+            if sch.prefixes and not s[len(prefix):]:
+                raise ValueError(f"policy spec {spec!r} is missing its argument after {prefix!r}")
+            return sch
+    raise ValueError(f"unknown policy spec {spec!r}; valid: {', '.join(SCHEMES)}")
 
 
 def scheme_of(spec: str) -> str:
     """``ckpt``, ``openpi``, ``gr00t``, ``lerobot``, ``oracle`` or ``expert``; raises for others."""
-    s = spec.strip()
-    if s in ("oracle", "expert"):
-        return s
-    for prefix, name in (("openpi://", "openpi"), ("gr00t://", "gr00t"), ("ckpt:", "ckpt"), ("vla:", "ckpt"),
-                         ("lerobot:", "lerobot")):
-        if s.startswith(prefix):
-            if not s[len(prefix):]:
-                raise ValueError(f"policy spec {spec!r} is missing its argument after {prefix!r}")
-            return name
-    raise ValueError(f"unknown policy spec {spec!r}; valid: {', '.join(SCHEMES)}")
+    return scheme(spec).name
+
+
+def spec_help(servable_only: bool = False) -> str:
+    """``"ckpt:PATH | openpi://HOST:PORT | ..."`` for ``--help`` (privileged ones left out if asked)."""
+    return " | ".join(s.usage for s in REGISTRY if not (servable_only and s.privileged))
+
+
+def servable_schemes() -> tuple[str, ...]:
+    """Spec forms ``glovla serve`` accepts besides ``zero`` (everything not privileged)."""
+    return tuple(f for s in REGISTRY if not s.privileged for f in s.forms)
 
 
 def _build(spec: str, sim, phase: str, seed: int) -> Policy:
-    kind = scheme_of(spec)
-    if kind == "ckpt":
-        from glovla.policies.vla.policy import SmallVLAPolicy
-
-        return SmallVLAPolicy(spec.split(":", 1)[1])
-    if kind == "openpi":
-        from glovla.policies.clients.openpi import OpenPIClientPolicy
-
-        host, port = _host_port(spec, 8000)
-        return OpenPIClientPolicy(host, port)
-    if kind == "gr00t":
-        from glovla.policies.clients.gr00t import Gr00tClientPolicy
-
-        host, port = _host_port(spec, 5555)
-        return Gr00tClientPolicy(host, port)
-    if kind == "lerobot":
-        from glovla.policies.clients.lerobot import LeRobotPolicy
-
-        return LeRobotPolicy(spec.split(":", 1)[1])
-    if kind == "oracle" and phase in ("grasp", "place"):
-        from glovla.policies.oracle import OracleLocalPolicy
-
-        return OracleLocalPolicy(sim, phase, seed=seed)
-    if kind == "expert" and phase == "full":
-        from glovla.expert import ScriptedExpert
-
-        return ScriptedExpert(sim, seed=seed)
-    need = "GloVLA's grasp/place policies" if kind == "oracle" else "FullVLA"
-    raise ValueError(f"policy spec {spec!r} is only for {need}, not the {phase} policy")
+    sch = scheme(spec)
+    if phase not in sch.roles:
+        need = "GloVLA's grasp/place policies" if sch.roles == ("grasp", "place") else "FullVLA"
+        raise ValueError(f"policy spec {spec!r} is only for {need}, not the {phase} policy")
+    s = spec.strip()
+    prefix = next((p for p in sch.prefixes if s.startswith(p)), "")
+    return sch.build(s[len(prefix):], sim, phase, seed)
 
 
 def _one(spec: str, sim, phase: str, seed: int, cache: dict | None) -> Policy:
     # Privileged stand-ins hold per-episode state tied to the simulator and follow ``seed``: built
     # fresh. Checkpoints and clients are costly to load or connect and are reset per episode:
     # reused from ``cache`` when one is given (one cache per worker process).
-    if scheme_of(spec) in ("oracle", "expert") or cache is None:
+    if scheme(spec).privileged or cache is None:
         return _build(spec, sim, phase, seed)
     if spec not in cache:
         cache[spec] = _build(spec, sim, phase, seed)
@@ -97,7 +182,7 @@ def _one(spec: str, sim, phase: str, seed: int, cache: dict | None) -> Policy:
 
 def parse_spec(method: str, spec: str) -> dict[str, str]:
     """Split a ``--policy`` string into per-role specs; checks the roles and every scheme."""
-    roles = ("grasp", "place") if method == "glovla" else ("full",)
+    roles = ("grasp", "place") if method == GLOVLA else ("full",)
     parts = [p.strip() for p in spec.split(",") if p.strip()]
     named = dict(p.split("=", 1) for p in parts if "=" in p.split(":", 1)[0])
     if named:
@@ -113,7 +198,7 @@ def parse_spec(method: str, spec: str) -> dict[str, str]:
             raise ValueError(f"policy spec {spec!r}: give one spec or role=spec pairs")
         (one,) = parts
         out = {r: one for r in roles}
-        if method == "glovla" and scheme_of(one) == "ckpt":
+        if method == GLOVLA and scheme_of(one) == "ckpt":
             root = Path(one.split(":", 1)[1])
             if (root / "grasp").is_dir() or not (root / "config.json").is_file():
                 out = {r: f"ckpt:{root / r}" for r in roles}

@@ -74,14 +74,14 @@ def make_served_policy(spec: str) -> Policy:
     a remote one makes this server a relay). Privileged stand-ins need a simulator: not served."""
     if spec.strip() == "zero":
         return ZeroPolicy()
-    from glovla.policies.factory import SCHEMES, scheme_of
+    from glovla.policies.factory import scheme, servable_schemes
 
     try:
-        kind = scheme_of(spec)
+        sch = scheme(spec)
     except ValueError:
-        kind = None
-    if kind in (None, "oracle", "expert"):
-        valid = ["zero"] + [s for s in SCHEMES if s not in ("oracle", "expert")]
+        sch = None
+    if sch is None or sch.privileged:
+        valid = ["zero", *servable_schemes()]
         raise ValueError(f"unknown policy spec {spec!r} to serve; valid: {', '.join(valid)}")
     from glovla.policies.factory import _build
 
@@ -239,7 +239,9 @@ def serve(policy: Policy, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, me
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """Add the ``serve`` options to ``parser`` (a new one when None); used by ``glovla serve``."""
     p = parser or argparse.ArgumentParser(prog="glovla serve", description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", required=True, help="policy spec: 'vla:PATH' or 'zero'")
+    from glovla.policies.factory import spec_help
+
+    p.add_argument("--policy", required=True, help=f"policy spec: zero | {spec_help(servable_only=True)}")
     p.add_argument("--host", default=DEFAULT_HOST, help="interface to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (default 8000; 0: any free)")
     return p

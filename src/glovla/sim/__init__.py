@@ -4,8 +4,8 @@
 simulator is built, not at import time.
 """
 
+from glovla.sim.env import InvalidActionError, LiberoSim, SimConfig, validate_action
 from glovla.sim.tasks import TASKS, TaskSpec, get_task, task_names
-from glovla.sim.env import LiberoSim, SimConfig, InvalidActionError, validate_action
 
 __all__ = [
     "TASKS",

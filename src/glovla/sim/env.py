@@ -19,13 +19,17 @@ import atexit
 import math
 import weakref
 import zlib
-from pathlib import Path
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from glovla import constants as K
+from glovla.geometry import Rotation
+from glovla.sim.bodies import BodyBox
 from glovla.sim.libero_setup import libero_path, setup_libero
+from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
 from glovla.sim.tasks import TaskSpec, get_task
 
 
@@ -51,26 +55,6 @@ def validate_action(action, tol: float = 1e-6) -> np.ndarray:
     return np.clip(a, -1.0, 1.0)
 
 
-def quat_to_axis_angle(quat_xyzw) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) -> axis-angle (3,), rad; as openpi's LIBERO example computes it."""
-    q = np.asarray(quat_xyzw, dtype=np.float64).copy()
-    w = float(np.clip(q[3], -1.0, 1.0))
-    den = math.sqrt(max(1.0 - w * w, 0.0))
-    if math.isclose(den, 0.0, abs_tol=1e-12):
-        return np.zeros(3)
-    return q[:3] * 2.0 * math.acos(w) / den
-
-
-def _mat_to_quat_xyzw(m: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) -> unit quaternion (x, y, z, w) with w >= 0."""
-    import mujoco
-
-    q_wxyz = np.zeros(4)
-    mujoco.mju_mat2Quat(q_wxyz, np.ascontiguousarray(m, dtype=np.float64).reshape(9))
-    q = np.array([q_wxyz[1], q_wxyz[2], q_wxyz[3], q_wxyz[0]])
-    return -q if q[3] < 0 else q
-
-
 @dataclass(frozen=True)
 class SimConfig:
     """Settings of :class:`LiberoSim`.
@@ -81,57 +65,13 @@ class SimConfig:
         wrist_camera: MuJoCo camera for ``wrist_image``.
     """
 
-    image_size: int = 128
+    image_size: int = K.SIM_IMAGE_SIZE
     agentview_camera: str = "agentview"
     wrist_camera: str = "robot0_eye_in_hand"
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
             raise ValueError(f"image_size must be in [16, 1024] pixels, got {self.image_size}")
-
-
-class _BodyBox:
-    """Axis-aligned world bounding box of a body subtree's collision geoms; its center is c_j.
-
-    The geoms' local boxes are fixed, so their 8 corners are computed once; each call only
-    transforms them by the current geom poses.
-    """
-
-    def __init__(self, model, body_id: int):
-        parent = np.asarray(model.body_parentid)
-        in_tree = np.zeros(model.nbody, dtype=bool)
-        for b in range(model.nbody):
-            x = b
-            while True:
-                if x == body_id:
-                    in_tree[b] = True
-                    break
-                if x == 0:
-                    break
-                x = int(parent[x])
-        geoms = [g for g in range(model.ngeom) if in_tree[model.geom_bodyid[g]]]
-        solid = [g for g in geoms if model.geom_contype[g] or model.geom_conaffinity[g]]
-        self.geoms = np.array(solid or geoms, dtype=int)
-        if self.geoms.size == 0:
-            raise ValueError(f"body {body_id} has no geoms")
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-        aabb = np.asarray(model.geom_aabb)[self.geoms]  # (G, 6): local center, half sizes
-        self.corners = aabb[:, None, :3] + signs[None] * aabb[:, None, 3:]  # (G, 8, 3)
-
-    def world_corners(self, data) -> np.ndarray:
-        """Corners of every geom's box in the world frame, (8 G, 3) m."""
-        xmat = np.asarray(data.geom_xmat)[self.geoms].reshape(-1, 3, 3)
-        xpos = np.asarray(data.geom_xpos)[self.geoms]
-        world = np.einsum("gij,gkj->gki", xmat, self.corners) + xpos[:, None, :]
-        return world.reshape(-1, 3)
-
-    def bounds(self, data) -> tuple[np.ndarray, np.ndarray]:
-        pts = self.world_corners(data)
-        return pts.min(axis=0), pts.max(axis=0)
-
-    def center(self, data) -> np.ndarray:
-        lo, hi = self.bounds(data)
-        return (lo + hi) / 2.0
 
 
 def _write_scene_bddl(scene, source_path: str) -> str:
@@ -173,17 +113,22 @@ class LiberoSim:
 
     Args:
         config: :class:`SimConfig`.
+        scenes: turns a scene id given to :meth:`reset` into a
+            :class:`~glovla.sim.scene.SceneBuilder` (``glovla.scenes.resolve``; see
+            ``glovla.scenes.simulator``). Without it, ``reset`` takes builders only.
     """
 
-    def __init__(self, config: SimConfig | None = None):
+    def __init__(self, config: SimConfig | None = None,
+                 scenes: Callable[[object], SceneBuilder | None] | None = None):
         self.config = config or SimConfig()
+        self._resolve_scene = scenes
         self._env = None
         self._task: TaskSpec | None = None
         self._init_states: np.ndarray | None = None
-        self._object_box: _BodyBox | None = None
-        self._basket_box: _BodyBox | None = None
-        self._other_boxes: dict[str, _BodyBox] = {}
-        self._scene = None
+        self._object_box: BodyBox | None = None
+        self._basket_box: BodyBox | None = None
+        self._other_boxes: dict[str, BodyBox] = {}
+        self._scene: BuiltScene | None = None
         self.t = 0  # control steps since the end of warm-up
         self.renders = 0  # camera frames rendered since construction
         _LIVE.add(self)
@@ -207,7 +152,7 @@ class LiberoSim:
             raise RuntimeError("call reset(task, init_index) first")
         return self._env
 
-    def _build(self, task: TaskSpec, scene=None) -> None:
+    def _build(self, task: TaskSpec, scene: BuiltScene | None = None) -> None:
         setup_libero()
         from libero.libero.envs import OffScreenRenderEnv
 
@@ -231,10 +176,10 @@ class LiberoSim:
         _register_close_at_exit()
         self._env.reset()
         inner = self._env.env
-        self._object_box = _BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
-        self._basket_box = _BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
+        self._object_box = BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
+        self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
         self._other_boxes = {
-            name: _BodyBox(inner.sim.model, body)
+            name: BodyBox(inner.sim.model, body)
             for name, body in inner.obj_body_id.items()
             if name not in (task.object_name, task.basket_name)
         }
@@ -256,21 +201,30 @@ class LiberoSim:
         return self._init_states
 
     # ------------------------------------------------------------------ episode API
+    def _builder(self, scene) -> SceneBuilder | None:
+        """``scene`` as a builder (``None`` = clean), through the resolver for ids."""
+        if is_clean(scene):
+            return None
+        if isinstance(scene, SceneBuilder):
+            return scene
+        if self._resolve_scene is None:
+            raise KeyError(
+                f"scene {scene!r}: this LiberoSim resolves no scene ids; pass a scene builder "
+                f"(glovla.scenes.resolve({scene!r})) or build it with glovla.scenes.simulator()"
+            )
+        return self._resolve_scene(scene)
+
     def _ensure(self, task: TaskSpec, scene) -> None:
         """Build ``task`` in ``scene`` (``None`` = clean) unless that is what is built."""
-        scene_id = None if scene in (None, "clean") else getattr(scene, "id", scene)
-        current = self._scene.spec.id if self._scene is not None else None
+        builder = self._builder(scene)
+        scene_id = None if builder is None else builder.id
+        current = self._scene.id if self._scene is not None else None
         if self._task != task or current != scene_id:
-            challenge = None
-            if scene_id is not None:
-                from glovla.challenge import ChallengeScene, get_scene
-
-                challenge = ChallengeScene(get_scene(scene), task)
-            self._build(task, challenge)
+            self._build(task, None if builder is None else builder.build(task))
 
     @property
     def scene(self):
-        """The :class:`glovla.challenge.ChallengeScene` built, or ``None`` for the clean task."""
+        """The :class:`~glovla.sim.scene.BuiltScene` built (e.g. a LIBERO-Challenge scene), or ``None``."""
         return self._scene
 
     def reset(self, task, init_index: int, warmup: bool = True, scene=None) -> dict:
@@ -280,9 +234,11 @@ class LiberoSim:
             task: index, short or full name (see :mod:`glovla.sim.tasks`).
             init_index: which official init state, 0..49.
             warmup: run the suite's no-op warm-up steps.
-            scene: a LIBERO-Challenge scene id (``"clutter-3"``), a ``SceneSpec``, or ``None`` /
-                ``"clean"`` for clean LIBERO-Object. The task objects start where the official init
-                state puts them; added objects where the scene seed and that state put them.
+            scene: ``None`` / ``"clean"`` for clean LIBERO-Object, a
+                :class:`~glovla.sim.scene.SceneBuilder`, or a scene id (``"clutter-3"``) when the
+                simulator has a resolver (``glovla.scenes.simulator()``). In a LIBERO-Challenge
+                scene the task objects start where the official init state puts them; added
+                objects where the scene seed and that state put them.
 
         Returns the observation (no pixels). Raises ``KeyError`` for an unknown task or scene and
         ``IndexError`` for an init index outside the official range.
@@ -297,8 +253,8 @@ class LiberoSim:
     def reset_to_state(self, state, warmup: bool = True) -> dict:
         """Reset to a flattened MuJoCo state (as stored in ``states``), then warm up if asked.
 
-        In a challenge scene, ``state`` may be a clean (official) state: the scene's added objects
-        are then placed by :meth:`glovla.challenge.ChallengeScene.place`.
+        In a scene, the scene writes the state (:meth:`~glovla.sim.scene.BuiltScene.reset`): a
+        LIBERO-Challenge scene accepts a clean (official) state and places its added objects.
         """
         env = self.raw_env
         env.env.sim.reset()  # clears warm-start and controller history so episodes are reproducible
@@ -308,13 +264,8 @@ class LiberoSim:
             if gripper is not None and hasattr(gripper, "current_action"):
                 gripper.current_action = np.zeros_like(gripper.current_action)
         state = np.asarray(state, dtype=np.float64)
-        scene = self._scene
-        if scene is not None:
-            scene.apply_appearance(env.env.sim.model)
-            if state.shape == (scene.clean_state_dim,):
-                self._place_scene_objects(scene, state)
-            else:
-                env.set_init_state(state)
+        if self._scene is not None:
+            self._scene.reset(self, state)
         else:
             env.set_init_state(state)
         self.t = 0
@@ -323,33 +274,6 @@ class LiberoSim:
             for _ in range(spec.warmup_steps):
                 env.step(np.asarray(spec.warmup_action))
         return self.observe()
-
-    def _place_scene_objects(self, scene, official_state: np.ndarray) -> None:
-        env = self.raw_env
-        full = scene.expand_state(official_state)
-        env.set_init_state(full)  # task objects as official, added objects parked
-        from glovla.challenge.scene import body_points_xy, footprint_of
-
-        inner = env.env
-        data = inner.sim.data
-        raw = inner.sim.model._model
-        added = {o.name for o in scene.added}
-        boxes = {self.task.object_name: self._object_box, self.task.basket_name: self._basket_box,
-                 **{n: b for n, b in self._other_boxes.items() if n not in added}}
-        fps = {n: footprint_of(body_points_xy(raw, data, b.geoms)) for n, b in boxes.items()}
-        eef = np.asarray(data.site_xpos[inner.robots[0].eef_site_id])
-        lo, hi = self.object_bounds()
-        poses = scene.place(official_state, fps, eef[:2], target_height=float(hi[2] - lo[2]))
-        nq = inner.sim.model.nq
-        scene.write_poses(full[1:1 + nq], poses)  # a view: writes into ``full``
-        env.set_init_state(full)
-        from glovla.challenge.scene import SceneBuildError, added_object_penetrations
-
-        bad = added_object_penetrations(raw, data, {n: self._other_boxes[n].geoms for n in sorted(added)})
-        if bad:
-            a, b, dist = min(bad, key=lambda x: x[2])
-            raise SceneBuildError(f"scene {scene.spec.id}, task {self.task.short_name}: placed {a} "
-                                  f"interpenetrates {b} by {-dist * 1000:.1f} mm")
 
     def signals_from_states(self, task, states) -> dict[str, np.ndarray]:
         """Recover per-step signals from flattened MuJoCo ``states`` (T, D) by loading each one.
@@ -418,6 +342,11 @@ class LiberoSim:
         b = m.body_name2id("gripper0_finger_joint2_tip")
         return np.asarray(d.body_xpos[a]).copy(), np.asarray(d.body_xpos[b]).copy()
 
+    def body_boxes(self) -> dict[str, BodyBox]:
+        """Every object's collision box: the target, the basket, then the rest in LIBERO's order."""
+        return {self.task.object_name: self._object_box, self.task.basket_name: self._basket_box,
+                **self._other_boxes}
+
     def other_object_bounds(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """World bounding boxes of every object except the target and the basket (privileged)."""
         data = self.raw_env.env.sim.data
@@ -451,13 +380,14 @@ class LiberoSim:
         robot = inner.robots[0]
         site = robot.eef_site_id
         eef_pos = np.asarray(data.site_xpos[site], dtype=np.float64).copy()
-        eef_quat = _mat_to_quat_xyzw(np.asarray(data.site_xmat[site]).reshape(3, 3))
+        rot = Rotation.from_matrix(np.asarray(data.site_xmat[site]).reshape(3, 3))
+        eef_quat = rot.xyzw(canonical=True)
         fingers = np.asarray(data.qpos[robot._ref_gripper_joint_pos_indexes], dtype=np.float64).copy()
         obs = {
             K.EEF_POS: eef_pos,
             K.EEF_QUAT: eef_quat,
             K.GRIPPER_QPOS: fingers,
-            K.STATE: np.concatenate([eef_pos, quat_to_axis_angle(eef_quat), fingers]),
+            K.STATE: np.concatenate([eef_pos, rot.rotvec(), fingers]),
             K.OBJECT_CENTER: self.object_center(),
             K.BASKET_CENTER: self.basket_center(),
             K.PROMPT: self.task.instruction,

@@ -51,8 +51,7 @@ from glovla import constants as K
 from glovla.extras import require
 from glovla.gripper import paper_to_libero
 from glovla.policies.base import BasePolicy, check_actions
-from glovla.policies.clients import (PolicyConnectionError, RemotePolicyError, backoff_delay,
-                                     check_retry_args)
+from glovla.policies.clients import PolicyConnectionError, RemotePolicyError, backoff_delay, check_retry_args
 
 logger = logging.getLogger(__name__)
 

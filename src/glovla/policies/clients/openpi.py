@@ -36,8 +36,7 @@ from glovla import constants as K
 from glovla.constants import ACTION_DIM
 from glovla.extras import require
 from glovla.policies.base import BasePolicy, check_actions
-from glovla.policies.clients import (PolicyConnectionError, RemotePolicyError, backoff_delay,
-                                     check_retry_args)
+from glovla.policies.clients import PolicyConnectionError, RemotePolicyError, backoff_delay, check_retry_args
 
 logger = logging.getLogger(__name__)
 
@@ -77,7 +76,7 @@ def resize_with_pad(image: np.ndarray, size: int) -> np.ndarray:
     return out
 
 
-def to_openpi_obs(obs: dict, image_size: int = 224) -> dict[str, Any]:
+def to_openpi_obs(obs: dict, image_size: int = K.OPENPI_IMAGE_SIZE) -> dict[str, Any]:
     """Our observation dict -> openpi's LIBERO example request (see the module docstring)."""
     missing = [k for k in OPENPI_KEYS if k not in obs]
     if missing:
@@ -140,7 +139,7 @@ class OpenPIClientPolicy(BasePolicy):
 
     def __init__(self, host: str = "127.0.0.1", port: int | None = 8000, connect_timeout_s: float = 10.0,
                  request_timeout_s: float = 30.0, retries: int = 3, backoff_s: float = 0.5,
-                 image_size: int = 224, expect_horizon: int | None = None, api_key: str | None = None):
+                 image_size: int = K.OPENPI_IMAGE_SIZE, expect_horizon: int | None = None, api_key: str | None = None):
         check_retry_args(retries, backoff_s)
         if not connect_timeout_s > 0 or not request_timeout_s > 0:
             raise ValueError(f"timeouts must be > 0 s, got connect {connect_timeout_s!r}, "

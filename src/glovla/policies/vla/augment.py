@@ -110,7 +110,8 @@ class AugmentConfig:
         for pair in pairs:
             name, sep, value = pair.partition("=")
             if not sep or name not in types:
-                raise ValueError(f"augmentation override {pair!r}: expected NAME=VALUE with NAME one of {sorted(types)}")
+                raise ValueError(f"augmentation override {pair!r}: expected NAME=VALUE "
+                                 f"with NAME one of {sorted(types)}")
             cur = getattr(self, name)
             try:
                 if isinstance(cur, tuple):
@@ -318,6 +319,25 @@ def augment(x, gen, c: AugmentConfig):
     return x.clamp(0.0, 1.0)
 
 
+def to_tensor_images(imgs: np.ndarray):
+    """(B, S, S, 3) uint8 -> (B, 3, S, S) float32 in [0, 1]."""
+    return torch.from_numpy(np.ascontiguousarray(imgs)).permute(0, 3, 1, 2).float().div_(255.0)
+
+
+def augment_batch(image: np.ndarray, wrist: np.ndarray, rng: np.random.Generator, recipe: AugmentConfig):
+    """Both cameras' (B, S, S, 3) uint8 images -> augmented (B, 3, S, S) float tensors in [0, 1].
+
+    The shift draws from ``rng`` first (so the ``plain`` recipe sees the batches of the first
+    recipe); the rest of the recipe draws from a torch generator seeded by ``rng``, per camera.
+    """
+    img = to_tensor_images(shift(image, rng, recipe.shift_px))
+    wri = to_tensor_images(shift(wrist, rng, recipe.shift_px))
+    if not recipe.shift_only:
+        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**62)))
+        img, wri = augment(img, gen, recipe), augment(wri, gen, recipe)
+    return img, wri
+
+
 def preview(image: np.ndarray, wrist: np.ndarray, recipe: AugmentConfig, out_png, samples: int = 7,
             seed: int = 0) -> str:
     """Write a PNG grid: per row one frame, first column as recorded, then ``samples`` augmented
@@ -328,7 +348,6 @@ def preview(image: np.ndarray, wrist: np.ndarray, recipe: AugmentConfig, out_png
     import matplotlib.pyplot as plt
 
     from glovla.io import atomic_path
-    from glovla.policies.vla.train import augment_batch
 
     n = len(image)
     rng = np.random.default_rng(seed)

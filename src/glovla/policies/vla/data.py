@@ -91,7 +91,8 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
                 if instr not in instructions:
                     instructions.append(instr)
                 state = np.concatenate([g["obs/ee_pos"][()], g["obs/ee_ori"][()], g["obs/gripper_states"][()]], 1)
-                arrays = {"image": img, "wrist": g["obs/eye_in_hand_rgb"][()], "state": state, "actions": g["actions"][()]}
+                arrays = {"image": img, "wrist": g["obs/eye_in_hand_rgb"][()], "state": state,
+                          "actions": g["actions"][()]}
                 for k, v in arrays.items():
                     if len(v) != T:
                         raise DemoFileError(f"{path}: {name}/{k}: length {len(v)} differs from actions ({T})")
@@ -111,6 +112,26 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
         episode_end=np.concatenate(parts["end"]), instruction_id=np.concatenate(parts["instr"]),
         instructions=instructions,
     )
+
+
+def extraction_of(paths) -> dict | None:
+    """What the clip files in ``paths`` were cut with: ``{"phase", "r_o", "r_b"}`` (radii in m).
+
+    ``None`` when any file is not a clip file (full demos) or the files' phases differ; with
+    several files of one phase, the smallest radii (the region every file covers).
+    """
+    phases, r_o, r_b = set(), [], []
+    for path in paths:
+        with open_demos(path) as f:
+            attrs = f["data"].attrs
+            if "phase" not in attrs or "r_o" not in attrs or "r_b" not in attrs:
+                return None
+            phases.add(str(attrs["phase"]))
+            r_o.append(float(attrs["r_o"]))
+            r_b.append(float(attrs["r_b"]))
+    if len(phases) != 1:
+        return None
+    return {"phase": phases.pop(), "r_o": min(r_o), "r_b": min(r_b)}
 
 
 def normalization(ep: Episodes, min_std: float = 0.05) -> dict:

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from glovla.constants import POLICY_IMAGE_SIZE
 from glovla.extras import require
 
 torch = require("torch")
@@ -77,7 +78,7 @@ CAMERAS = ("agentview", "wrist")
 class ModelConfig:
     """Hyper-parameters of :class:`SmallVLA` (they travel with the checkpoint)."""
 
-    image_size: int = 64  #: side of the square input images, pixels
+    image_size: int = POLICY_IMAGE_SIZE  #: side of the square input images, pixels
     horizon: int = 10  #: H, actions per chunk
     state_dim: int = 8  #: the raw state the policy receives
     #: a :data:`STATE_FEATURES` key; checkpoints written before this field read as ``axis_angle``

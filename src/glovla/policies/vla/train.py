@@ -26,9 +26,9 @@ import numpy as np
 
 from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
-from glovla.policies.vla.augment import PRESETS, AugmentConfig, augment, shift
+from glovla.policies.vla.augment import PRESETS, AugmentConfig, augment_batch
 from glovla.policies.vla.checkpoint import read_config, save_checkpoint
-from glovla.policies.vla.data import Episodes, load_episodes, normalization
+from glovla.policies.vla.data import Episodes, extraction_of, load_episodes, normalization
 from glovla.policies.vla.model import ModelConfig, SmallVLA, state_features, tokenize
 
 torch = require("torch")
@@ -105,25 +105,6 @@ def _fingerprint(paths, ep: Episodes) -> str:
     return h.hexdigest()[:16]
 
 
-def to_tensor_images(imgs: np.ndarray):
-    """(B, S, S, 3) uint8 -> (B, 3, S, S) float32 in [0, 1]."""
-    return torch.from_numpy(np.ascontiguousarray(imgs)).permute(0, 3, 1, 2).float().div_(255.0)
-
-
-def augment_batch(image: np.ndarray, wrist: np.ndarray, rng: np.random.Generator, recipe: AugmentConfig):
-    """Both cameras' (B, S, S, 3) uint8 images -> augmented (B, 3, S, S) float tensors in [0, 1].
-
-    The shift draws from ``rng`` first (so the ``plain`` recipe sees the batches of the first
-    recipe); the rest of the recipe draws from a torch generator seeded by ``rng``, per camera.
-    """
-    img = to_tensor_images(shift(image, rng, recipe.shift_px))
-    wri = to_tensor_images(shift(wrist, rng, recipe.shift_px))
-    if not recipe.shift_only:
-        gen = torch.Generator().manual_seed(int(rng.integers(0, 2**62)))
-        img, wri = augment(img, gen, recipe), augment(wri, gen, recipe)
-    return img, wri
-
-
 def _save_optimizer(path: Path, opt) -> dict:
     st = require("safetensors.torch")
     sd = opt.state_dict()
@@ -190,6 +171,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     t_load = time.perf_counter()
     held_out = sorted({int(i) for i in hold_out_inits})
     ep = load_episodes(data_paths, hold_out_inits=held_out)
+    extraction = extraction_of(data_paths)  # the clips' radii, for Eq. 12 at evaluation time
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
                        image_norm=cfg.image_norm, cameras=tuple(cfg.cameras))
@@ -219,7 +201,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
 
     def checkpoint(step: int) -> None:
         info = {"step": step, "steps": cfg.steps, "data": [str(p) for p in data_paths],
-                "held_out_init_states": held_out, "samples": len(ep),
+                "extraction": extraction, "held_out_init_states": held_out, "samples": len(ep),
                 "instructions": ep.instructions, "train_config": cfg.to_dict(), "params": n_params,
                 "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
                 "elapsed_s": round(elapsed, 1)}

@@ -6,9 +6,8 @@ import pytest
 from glovla.expert import ScriptedExpert
 from glovla.expert.rollout import episode_seed, run_expert_episode, summarize
 
-pytestmark = pytest.mark.sim
 
-
+@pytest.mark.sim
 @pytest.mark.parametrize("task, init_index", [("alphabet_soup", 0), ("cream_cheese", 1), ("milk", 5)])
 def test_expert_succeeds(sim, task, init_index):
     result, _ = run_expert_episode(sim, task, init_index, seed=episode_seed(0, 0, init_index))
@@ -16,6 +15,7 @@ def test_expert_succeeds(sim, task, init_index):
     assert result["steps"] < 280
 
 
+@pytest.mark.sim
 def test_no_stall_on_a_tall_object(sim):
     """ketchup init 0: aimed at 45-65 % of its height, the palm landed on the bottle's top and the
     descent slid there for its whole budget (60 steps) before a timed close. The grasp depth
@@ -37,6 +37,7 @@ def test_no_stall_on_a_tall_object(sim):
     assert descend_steps(ExpertConfig(max_grasp_depth_m=float("inf"))) >= ExpertConfig().phase_budget
 
 
+@pytest.mark.sim
 def test_same_seed_reproduces_a_demo_and_other_seeds_vary(sim):
     a, ta = run_expert_episode(sim, "butter", 0, seed=11, record=True)
     b, tb = run_expert_episode(sim, "butter", 0, seed=11, record=True)
@@ -60,7 +61,8 @@ def test_expert_params_stay_in_their_ranges():
 
 
 def test_episode_seed_depends_on_all_three_parts_only():
-    assert episode_seed(0, 1, 2) == episode_seed(0, 1, 2)
+    # literal values: recorded episodes are matched to their seeds across versions and machines
+    assert (episode_seed(0, 1, 2), episode_seed(7, 3, 49)) == (3884055042, 2257435976)
     assert len({episode_seed(0, 1, 2), episode_seed(1, 1, 2), episode_seed(0, 2, 2), episode_seed(0, 1, 3)}) == 4
 
 

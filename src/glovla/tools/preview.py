@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from glovla import constants as K
+from glovla.constants import CLEAN_SCENE
 from glovla.io import atomic_path
-from glovla.parallel import run_jobs, worker_state
+from glovla.parallel import run_jobs
 
 
 def render_pair(sim, task, scene: str | None, init_index: int = 0) -> np.ndarray:
@@ -46,11 +47,13 @@ def save_png(img: np.ndarray, out) -> Path:
     return out
 
 
-def render_scene(task, scene: str | None, out, init_index: int = 0, image_size: int = 256) -> Path:
+def render_scene(task, scene: str | None, out, init_index: int = 0,
+                 image_size: int = K.PREVIEW_IMAGE_SIZE) -> Path:
     """Write one scene's agentview | wrist picture with its id as a caption."""
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
-    with LiberoSim(SimConfig(image_size=image_size)) as sim:
+    with simulator(SimConfig(image_size=image_size)) as sim:
         img = render_pair(sim, task, scene, init_index)
     return save_png(_label(img, f"{scene or 'clean'} | {sim_task_name(task)} | init {init_index}"), out)
 
@@ -63,17 +66,14 @@ def sim_task_name(task) -> str:
 
 def cell_job(job: dict) -> dict:
     """Worker entry point: render one cell of a contact sheet into ``job["path"]``."""
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import worker_simulator
 
-    st = worker_state()
-    if st.get("preview_sim") is None or st["preview_sim"].config.image_size != job["image_size"]:
-        st["preview_sim"] = LiberoSim(SimConfig(image_size=job["image_size"]))
-    img = render_pair(st["preview_sim"], job["task"], job["scene"], job["init_index"])
+    img = render_pair(worker_simulator(job["image_size"]), job["task"], job["scene"], job["init_index"])
     np.save(job["path"], _label(img, job["caption"]))
     return {"path": job["path"]}
 
 
-def contact_sheet(task, scenes: list[str | None], out, init_index: int = 0, image_size: int = 128,
+def contact_sheet(task, scenes: list[str | None], out, init_index: int = 0, image_size: int = K.SHEET_IMAGE_SIZE,
                   columns: int = 5, workers: int = 1, progress: bool = True) -> Path:
     """All ``scenes`` (``None`` = clean) for one task and init state, in a grid of pairs.
 
@@ -87,7 +87,7 @@ def contact_sheet(task, scenes: list[str | None], out, init_index: int = 0, imag
     with tempfile.TemporaryDirectory(prefix="glovla-sheet-") as tmp:
         jobs = []
         for i, s in enumerate(scenes):
-            caption = "clean" if s is None else f"{s}: " + " ".join(p.short for p in get_scene(s).perturbations)
+            caption = CLEAN_SCENE if s is None else f"{s}: " + " ".join(p.short for p in get_scene(s).perturbations)
             jobs.append({"task": sim_task_name(task), "scene": s, "init_index": init_index,
                          "image_size": image_size, "caption": caption[:2 * image_size // 6],
                          "path": str(Path(tmp) / f"{i:03d}.npy")})

@@ -3,8 +3,9 @@ import math
 import numpy as np
 import pytest
 
+from glovla.geometry import axis_angle_from_xyzw
 from glovla.policies.base import check_actions
-from glovla.sim.env import InvalidActionError, quat_to_axis_angle, validate_action
+from glovla.sim.env import InvalidActionError, validate_action
 
 
 def test_valid_action_passes_and_round_off_is_clipped():
@@ -31,8 +32,8 @@ def test_bad_actions_raise(action, match):
 def test_quat_to_axis_angle_matches_a_known_rotation():
     # 90 deg about z: q = (0, 0, sin 45, cos 45)
     s = math.sqrt(0.5)
-    np.testing.assert_allclose(quat_to_axis_angle([0, 0, s, s]), [0, 0, math.pi / 2], atol=1e-12)
-    np.testing.assert_allclose(quat_to_axis_angle([0, 0, 0, 1]), [0, 0, 0])
+    np.testing.assert_allclose(axis_angle_from_xyzw([0, 0, s, s]), [0, 0, math.pi / 2], atol=1e-12)
+    np.testing.assert_allclose(axis_angle_from_xyzw([0, 0, 0, 1]), [0, 0, 0])
 
 
 def test_check_actions_accepts_chunks_and_rejects_bad_shapes():

@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from glovla.expert.rollout import _worker_sim, episode_seed, run_expert_episode
+from glovla.expert.rollout import episode_seed, run_expert_episode
+from glovla.io import JsonlStore
 from glovla.parallel import run_jobs
+from glovla.scenes import worker_simulator
 from glovla.sim import get_task
 
 #: The feasibility bar: expert success rate per scene x task pair.
@@ -22,9 +24,9 @@ FEASIBLE_RATE = 0.90
 
 def pair_job(job: dict) -> dict:
     """Worker entry point: the expert over ``job["inits"]`` of one (scene, task) pair."""
-    from glovla.challenge.scene import SceneBuildError
+    from glovla.challenge import SceneBuildError
 
-    sim = _worker_sim()
+    sim = worker_simulator()
     task = get_task(job["task"])
     out = []
     for init in job["inits"]:
@@ -45,18 +47,21 @@ def _key(r: dict) -> tuple:
 
 def load(out_dir) -> dict[tuple, dict]:
     """The recorded episodes of ``OUT/feasibility.jsonl`` by (scene, task, init)."""
-    from glovla.evaluation.protocol import RecordStore
-
-    return {_key(r): r for r in RecordStore(out_dir, "feasibility.jsonl").load()}
+    return {_key(r): r for r in JsonlStore(Path(out_dir) / "feasibility.jsonl").load()}
 
 
 def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int = 1, seed: int = 0,
         progress: bool = True) -> list[dict]:
     """Run the expert on every pair (skipping recorded episodes); returns all records asked for."""
+    out_dir = Path(out_dir)
+    store = JsonlStore(out_dir / "feasibility.jsonl")
+    with store.locked():
+        return _run(store, scenes, tasks, inits, out_dir, workers, seed, progress)
+
+
+def _run(store, scenes, tasks, inits, out_dir, workers, seed, progress) -> list[dict]:
     from tqdm import tqdm
 
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     done = load(out_dir)
     tasks = [get_task(t) for t in tasks]
     jobs = []
@@ -66,9 +71,6 @@ def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int 
             if todo:
                 jobs.append({"scene": scene, "task": task.short_name, "inits": todo, "seed": seed})
     total = sum(len(j["inits"]) for j in jobs)
-    from glovla.evaluation.protocol import RecordStore
-
-    store = RecordStore(out_dir, "feasibility.jsonl")
     with tqdm(total=total, desc="feasibility", unit="ep", disable=not progress) as bar:
         for res in run_jobs(pair_job, jobs, workers=workers):
             for r in res["results"]:

@@ -1,0 +1,115 @@
+"""The episode record: one definition, a schema version, and a reader for older records.
+
+An episode record is one JSON line of ``records.jsonl`` (see
+:class:`glovla.evaluation.protocol.RecordStore`). :class:`EpisodeRecord` names every field with
+its unit; :func:`read_record` turns any line this package ever wrote into the current schema, so
+reports, resumption and tables read old evaluation directories unchanged.
+
+Schema versions:
+
+- 1: records written before the field ``schema`` existed (up to and including the first
+  LIBERO-Challenge sweeps). Same fields as version 2, minus ``schema``; an error record written
+  when a policy could not be built has only the identity fields, ``success``, ``error`` and ``run``.
+- 2: ``schema`` = 2; every field of :class:`EpisodeRecord` present.
+"""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, asdict, dataclass, field, fields
+
+SCHEMA = 2
+
+#: Fields a record must have to be read: what identifies an episode, and its outcome.
+REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
+
+
+class RecordError(ValueError):
+    """A record that cannot be read (a required field missing or of the wrong type)."""
+
+
+@dataclass
+class EpisodeRecord:
+    """One evaluated episode.
+
+    Identity: ``suite`` (``libero_object`` or a scene suite), ``scene`` (``None`` = clean), ``task``
+    (short name), ``init_index`` (official init state), ``seed``, ``method`` (``glovla`` /
+    ``fullvla``), ``policy_id`` (the policy spec with overrides), ``run`` (protocol run index).
+
+    Outcome: ``success`` (LIBERO's predicate), ``steps`` (control steps after warm-up),
+    ``error`` (``"Type: message"`` when a policy or the simulator failed; then ``traceback``).
+
+    Controller log (GloVLA; FullVLA has its one mode): ``steps_per_mode`` (``{mode: steps}``),
+    ``mode_timeline`` (``[t, mode]`` at each mode entry), ``handoffs`` (per controller exit:
+    ``p_ee``, ``target``, ``center`` in m, ``error`` and ``center_distance`` in m, ``guard``),
+    ``exits`` (per mode exit: ``t``, ``mode``, ``guard``).
+
+    Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
+    the policies needed), ``wall_s`` (s).
+
+    Settings: ``image_size`` (px), ``transport`` (the overrides given), ``transport_config`` (the
+    resolved :class:`~glovla.control.transport.TransportConfig`), ``corruption`` (held-out image
+    corruption or ``None``), ``video`` (GIF path relative to the output directory or ``None``).
+    """
+
+    suite: str
+    task: str
+    init_index: int
+    method: str
+    policy_id: str
+    scene: str | None = None
+    seed: int | None = None
+    success: bool = False
+    error: str | None = None
+    run: int | None = None
+    steps: int = 0
+    steps_per_mode: dict = field(default_factory=dict)
+    mode_timeline: list = field(default_factory=list)
+    handoffs: list = field(default_factory=list)
+    exits: list = field(default_factory=list)
+    policy_queries: int = 0
+    policy_time_s: float = 0.0
+    renders: int = 0
+    wall_s: float = 0.0
+    image_size: int | None = None
+    transport: dict = field(default_factory=dict)
+    transport_config: dict | None = None
+    corruption: str | None = None
+    video: str | None = None
+    traceback: str | None = None
+    schema: int = SCHEMA
+
+    def to_dict(self) -> dict:
+        """The JSON-ready dict (the record's line in ``records.jsonl``)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> EpisodeRecord:
+        """A record of any schema version; unknown fields are dropped."""
+        d = read_record(d)
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+def read_record(d: dict) -> dict:
+    """``d`` (any schema version) as a current-schema dict; raises :class:`RecordError`.
+
+    Fields a version did not write get their defaults; fields this version does not know are
+    kept (a newer writer's extras survive a round trip through an older reader's tables).
+    """
+    if not isinstance(d, dict):
+        raise RecordError(f"a record must be a JSON object, got {type(d).__name__}")
+    version = d.get("schema", 1)
+    if not isinstance(version, int) or version < 1:
+        raise RecordError(f"record schema must be an int >= 1, got {version!r}")
+    if version > SCHEMA:
+        raise RecordError(f"record schema {version} is newer than this glovla reads ({SCHEMA}); upgrade glovla")
+    missing = [k for k in REQUIRED if k not in d]
+    if missing:
+        raise RecordError(f"record lacks {missing} (has {sorted(d)})")
+    if not isinstance(d["success"], bool):
+        raise RecordError(f"record field 'success' must be true or false, got {d['success']!r}")
+    out = {f.name: f.default if f.default_factory is MISSING else f.default_factory()
+           for f in fields(EpisodeRecord) if f.name not in REQUIRED}
+    out.update(d)
+    out["schema"] = SCHEMA
+    return out

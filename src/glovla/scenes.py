@@ -1,0 +1,93 @@
+"""Scene suites: how a scene id becomes something the simulator can build.
+
+The simulator (:mod:`glovla.sim`) knows clean LIBERO tasks and the small
+:class:`glovla.sim.scene.SceneBuilder` protocol, nothing more. This module sits above it and
+above the suites and maps what a user types to a builder:
+
+- ``None`` or ``"clean"`` -> the clean task (``None``);
+- a LIBERO-Challenge scene id (``"clutter-3"``) or :class:`glovla.challenge.SceneSpec`;
+- anything that already is a :class:`~glovla.sim.scene.SceneBuilder` (a new suite's scene).
+
+A new suite adds one entry to :data:`SUITES`. Example::
+
+    from glovla.scenes import simulator
+    sim = simulator()                         # a LiberoSim that understands scene ids
+    sim.reset("ketchup", 0, scene="clutter-3")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
+
+from glovla.constants import SIM_IMAGE_SIZE
+from glovla.sim.env import LiberoSim, SimConfig
+from glovla.sim.scene import SceneBuilder, is_clean
+
+
+def _challenge(scene) -> SceneBuilder:
+    from glovla.challenge import ChallengeSceneBuilder, SceneSpec, get_scene
+
+    if isinstance(scene, str | SceneSpec):
+        return ChallengeSceneBuilder(get_scene(scene))  # KeyError names the valid ids
+    raise KeyError(scene)
+
+
+#: Suite name -> resolver (scene id or spec -> builder; ``KeyError`` when not one of its scenes).
+SUITES: Mapping[str, Callable[[object], SceneBuilder]] = MappingProxyType({
+    "libero_challenge": _challenge,
+})
+
+
+def resolve(scene) -> SceneBuilder | None:
+    """The builder for ``scene``, or ``None`` for the clean task; unknown ids raise ``KeyError``.
+
+    With several suites, the first that knows the id wins; the error of the last is raised (for
+    one suite: its list of valid ids).
+    """
+    if is_clean(scene):
+        return None
+    if isinstance(scene, SceneBuilder):
+        return scene
+    err: KeyError | None = None
+    for resolver in SUITES.values():
+        try:
+            return resolver(scene)
+        except KeyError as e:
+            err = e
+    raise err if err is not None else KeyError(f"unknown scene {scene!r}")
+
+
+def suite_of(scene) -> str:
+    """The suite ``scene`` belongs to: ``libero_object`` for the clean task, else its :data:`SUITES` name."""
+    if is_clean(scene):
+        return "libero_object"
+    for name, resolver in SUITES.items():
+        try:
+            resolver(scene)
+        except KeyError:
+            continue
+        return name
+    raise KeyError(f"unknown scene {scene!r}: no suite in {sorted(SUITES)} has it")
+
+
+def simulator(config: SimConfig | None = None) -> LiberoSim:
+    """A :class:`~glovla.sim.LiberoSim` whose ``reset(..., scene=...)`` accepts scene ids."""
+    return LiberoSim(config, scenes=resolve)
+
+
+def worker_simulator(image_size: int = SIM_IMAGE_SIZE) -> LiberoSim:
+    """This process's simulator (one per worker process, rebuilt only for another image size).
+
+    Every job kind (evaluation, expert rollouts, feasibility, previews) shares it, so a worker
+    holds one MuJoCo model and one renderer at a time.
+    """
+    from glovla.parallel import worker_state
+
+    st = worker_state()
+    sim = st.get("sim")
+    if sim is None or sim.config.image_size != int(image_size):
+        if sim is not None:
+            sim.close()
+        sim = st["sim"] = simulator(SimConfig(image_size=int(image_size)))
+    return sim

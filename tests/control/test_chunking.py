@@ -1,0 +1,65 @@
+"""ChunkBroker: the first n_act actions of each chunk, a query only when they run out, the prompt
+replaced, bad chunks refused."""
+
+import numpy as np
+import pytest
+
+from glovla.constants import PROMPT
+from glovla.control.chunking import ChunkBroker
+from glovla.policies.base import BasePolicy
+
+
+class _Counting(BasePolicy):
+    """Chunk k is H actions whose first entry is k + i / 100 (i = index in the chunk)."""
+
+    def __init__(self, horizon=5, bad=False):
+        self.horizon, self.bad, self.prompts, self.resets = horizon, bad, [], 0
+
+    def reset(self):
+        self.resets += 1
+
+    def infer(self, obs):
+        self.prompts.append(obs[PROMPT])
+        k = len(self.prompts) - 1
+        a = np.zeros((self.horizon, 7))
+        a[:, 0] = [min(1.0, k / 10 + i / 100) for i in range(self.horizon)]
+        if self.bad:
+            a[0, 0] = np.nan
+        return {"actions": a}
+
+
+def test_executes_the_first_n_act_then_queries_again():
+    p = _Counting(horizon=5)
+    b = ChunkBroker(p, n_act=3)
+    got = [b.next({PROMPT: "original"}, "pick up the ketchup") for _ in range(7)]
+    firsts = [round(float(a[0]), 2) for a, _ in got]
+    assert firsts == [0.0, 0.01, 0.02, 0.1, 0.11, 0.12, 0.2]
+    assert [q for _, q in got] == [True, False, False, True, False, False, True]
+    assert p.prompts == ["pick up the ketchup"] * 3
+
+
+def test_a_chunk_shorter_than_n_act_is_used_whole():
+    b = ChunkBroker(_Counting(horizon=2), n_act=8)
+    assert [b.next({}, "x")[1] for _ in range(4)] == [True, False, True, False]
+
+
+def test_clear_and_reset_force_a_query_and_reset_resets_the_policy():
+    p = _Counting()
+    b = ChunkBroker(p, n_act=4)
+    assert b.empty
+    b.next({}, "x")
+    assert not b.empty
+    b.clear()
+    assert b.empty and b.next({}, "x")[1]
+    b.reset()
+    assert b.empty and p.resets == 1
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(TypeError, match="grasp policy must implement"):
+        ChunkBroker(object(), 4, who="grasp policy")
+    for n in (0, -1, 2.0, True):
+        with pytest.raises(ValueError, match="n_act"):
+            ChunkBroker(_Counting(), n)
+    with pytest.raises(ValueError, match="non-finite|finite"):
+        ChunkBroker(_Counting(bad=True), 4, who="place policy").next({}, "x")

@@ -1,0 +1,85 @@
+"""glovla.scenes and the simulator's scene-builder protocol: ids resolve to builders, a plain
+simulator refuses ids, and a user-written scene plugs in without touching the simulator."""
+
+import numpy as np
+import pytest
+
+from glovla import constants as K
+from glovla.scenes import resolve
+from glovla.sim import LiberoSim, SimConfig
+from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
+
+
+def test_resolve_maps_ids_to_builders():
+    assert resolve(None) is None and resolve(K.CLEAN_SCENE) is None
+    b = resolve("clutter-3")
+    assert isinstance(b, SceneBuilder) and b.id == "clutter-3"
+    assert resolve(b) is b
+    built = b.build(__import__("glovla.sim", fromlist=["get_task"]).get_task("ketchup"))
+    assert isinstance(built, BuiltScene) and built.id == "clutter-3"
+    assert built.bddl_name == "clutter-3__" + built.task.name + ".bddl"
+    with pytest.raises(KeyError, match="valid scenes"):
+        resolve("no-such-scene")
+
+
+def test_is_clean():
+    assert is_clean(None) and is_clean("clean")
+    assert not is_clean("clutter-3") and not is_clean(resolve("clutter-3"))
+
+
+def test_a_simulator_without_a_resolver_refuses_scene_ids_before_building():
+    sim = LiberoSim(SimConfig(image_size=64))
+    with pytest.raises(KeyError, match="resolves no scene ids"):
+        sim.reset("ketchup", 0, scene="clutter-3")
+    assert not sim.built
+
+
+class _TintedFloor:
+    """A user's scene: the clean task with a red floor (appearance only)."""
+
+    id = "test-red-floor"
+
+    def build(self, task):
+        return _BuiltTintedFloor(task)
+
+
+class _BuiltTintedFloor:
+    id = "test-red-floor"
+
+    def __init__(self, task):
+        self.task = task
+        self.rgba = None
+
+    @property
+    def bddl_name(self):
+        return f"{self.id}__{self.task.name}.bddl"
+
+    def bddl(self, source):
+        return source
+
+    def bind(self, inner_env):
+        raw = inner_env.sim.model._model
+        self.mat = raw.material("floorplane").id
+        self.rgba = raw.mat_rgba[self.mat].copy()
+
+    def reset(self, sim, state):
+        raw = sim.raw_env.env.sim.model._model
+        raw.mat_rgba[self.mat] = [1.0, 0.0, 0.0, 1.0]
+        raw.mat_texid[self.mat] = -1
+        sim.raw_env.set_init_state(state)
+
+
+@pytest.mark.sim
+def test_a_user_scene_plugs_in_through_the_protocol(sim):
+    obs_clean = sim.reset("ketchup", 0)
+    img_clean = sim.observe(pixels=True)[K.IMAGE].astype(float)
+    state_clean = sim.get_state()
+    obs = sim.reset("ketchup", 0, scene=_TintedFloor())
+    assert sim.scene.id == "test-red-floor"
+    np.testing.assert_array_equal(sim.get_state(), state_clean)  # same layout, same init state
+    np.testing.assert_array_equal(obs[K.STATE], obs_clean[K.STATE])
+    img = sim.observe(pixels=True)[K.IMAGE].astype(float)
+    red = img[..., 0] - img[..., 1]
+    assert red.mean() > (img_clean[..., 0] - img_clean[..., 1]).mean() + 20  # the floor turned red
+    sim.reset("ketchup", 0)  # and back
+    assert sim.scene is None
