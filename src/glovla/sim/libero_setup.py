@@ -33,7 +33,8 @@ def setup_libero() -> None:
         os.environ["LIBERO_CONFIG_PATH"] = str(cfg_dir)
     logging.getLogger("robosuite_logs").setLevel(logging.ERROR)
     try:
-        # isort: off  (robosuite first: its macro warning goes through the logger silenced above)
+        # robosuite first: its macro warning goes through the logger silenced above
+        # isort: off
         import robosuite  # noqa: F401
         import libero.libero as libero_root
         # isort: on
