@@ -276,3 +276,22 @@ def test_a_wrist_only_network_ignores_the_agentview(dataset, tmp_path):
     assert loaded.cfg.cameras == ("wrist",) and cfg["model"]["cameras"] == ["wrist"]
     with pytest.raises(ValueError, match="cameras"):
         ModelConfig(cameras=("front",))
+
+
+def test_shipped_checkpoints_give_the_actions_they_gave_when_trained():
+    """The shipped checkpoints (written by an earlier glovla) load and act as before: the actions in
+    data/shipped_actions_v1.json were computed by the revision that trained them, on this input."""
+    from pathlib import Path
+
+    from glovla.policies.vla.policy import SmallVLAPolicy
+
+    here = Path(__file__).resolve().parent
+    expected = json.loads((here / "data/shipped_actions_v1.json").read_text())
+    rng = np.random.default_rng(0)
+    obs = {"image": rng.integers(0, 256, (64, 64, 3), dtype=np.uint8),
+           "wrist_image": rng.integers(0, 256, (64, 64, 3), dtype=np.uint8),
+           "state": np.array([-0.1, 0.2, 1.0, 3.0, 0.1, -0.2, 0.03, -0.03]), "prompt": "pick up the ketchup"}
+    root = here.parents[1] / "src/glovla/assets/policies/libero_object"
+    for role in ("grasp", "place", "full"):
+        got = SmallVLAPolicy(root / role).infer(obs)["actions"]
+        np.testing.assert_allclose(got, np.asarray(expected[role]), atol=1e-4, err_msg=role)

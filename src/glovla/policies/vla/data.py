@@ -134,6 +134,40 @@ def extraction_of(paths) -> dict | None:
     return {"phase": phases.pop(), "r_o": min(r_o), "r_b": min(r_b)}
 
 
+@dataclass(frozen=True)
+class Normalizer:
+    """The one state/action normalization of a checkpoint, used by training and inference alike.
+
+    Stored in the checkpoint's ``config.json`` as ``norm`` (:meth:`to_dict`): per-dimension
+    float32 means and standard deviations of the network's state features and of the actions.
+    """
+
+    state_mean: np.ndarray
+    state_std: np.ndarray
+    action_mean: np.ndarray
+    action_std: np.ndarray
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Normalizer:
+        return cls(*(np.asarray(d[k], np.float32) for k in ("state_mean", "state_std", "action_mean", "action_std")))
+
+    def to_dict(self) -> dict:
+        return {"state_mean": self.state_mean.tolist(), "state_std": self.state_std.tolist(),
+                "action_mean": self.action_mean.tolist(), "action_std": self.action_std.tolist()}
+
+    def state(self, x: np.ndarray) -> np.ndarray:
+        """State features (..., D) -> normalized."""
+        return (x - self.state_mean) / self.state_std
+
+    def action(self, a: np.ndarray) -> np.ndarray:
+        """Actions (..., 7) -> what the network is trained to output."""
+        return (a - self.action_mean) / self.action_std
+
+    def unaction(self, y: np.ndarray) -> np.ndarray:
+        """The network's output (..., 7) -> actions (not yet clipped)."""
+        return y * self.action_std + self.action_mean
+
+
 def normalization(ep: Episodes, min_std: float = 0.05) -> dict:
     """Mean / std of states and actions (std floored at ``min_std``), JSON-ready lists."""
     return {

@@ -10,6 +10,7 @@ from glovla import constants as K
 from glovla.extras import require
 from glovla.policies.base import BasePolicy
 from glovla.policies.vla.checkpoint import load_checkpoint
+from glovla.policies.vla.data import Normalizer
 from glovla.policies.vla.model import state_features, tokenize
 
 torch = require("torch")
@@ -27,9 +28,8 @@ class SmallVLAPolicy(BasePolicy):
             torch.set_num_threads(threads)
         self.model, self.config = load_checkpoint(ckpt_dir)
         self.ckpt_dir = str(ckpt_dir)
-        m, n = self.model.cfg, self.config["norm"]
-        self._s_mean, self._s_std = (np.asarray(n[k], np.float32) for k in ("state_mean", "state_std"))
-        self._a_mean, self._a_std = (np.asarray(n[k], np.float32) for k in ("action_mean", "action_std"))
+        m = self.model.cfg
+        self.normalizer = Normalizer.from_dict(self.config["norm"])
         self._tokens: dict[str, "torch.Tensor"] = {}
         self.size = m.image_size
 
@@ -54,9 +54,9 @@ class SmallVLAPolicy(BasePolicy):
         if prompt not in self._tokens:
             m = self.model.cfg
             self._tokens[prompt] = torch.tensor([tokenize(prompt, m.lang_buckets, m.max_tokens)])
-        state = (state_features(obs[K.STATE], self.model.cfg.state_features) - self._s_mean) / self._s_std
+        state = self.normalizer.state(state_features(obs[K.STATE], self.model.cfg.state_features))
         with torch.inference_mode():
             out = self.model(self._img(obs[K.IMAGE]), self._img(obs[K.WRIST_IMAGE]),
                              torch.from_numpy(state)[None], self._tokens[prompt])[0].numpy()
-        actions = np.clip(out * self._a_std + self._a_mean, -1.0, 1.0)
+        actions = np.clip(self.normalizer.unaction(out), -1.0, 1.0)
         return {"actions": actions.astype(np.float64), "policy_timing": {"infer_ms": 1e3 * (time.perf_counter() - t0)}}

@@ -28,7 +28,7 @@ from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
 from glovla.policies.vla.augment import PRESETS, AugmentConfig, augment_batch
 from glovla.policies.vla.checkpoint import read_config, save_checkpoint
-from glovla.policies.vla.data import Episodes, extraction_of, load_episodes, normalization
+from glovla.policies.vla.data import Episodes, Normalizer, extraction_of, load_episodes, normalization
 from glovla.policies.vla.model import ModelConfig, SmallVLA, state_features, tokenize
 
 torch = require("torch")
@@ -195,8 +195,7 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
         _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
         start, losses, elapsed = int(st["step"]), st["losses"], float(st["elapsed_s"])
     tokens = torch.tensor([tokenize(s, mcfg.lang_buckets, mcfg.max_tokens) for s in ep.instructions])
-    s_mean, s_std = (torch.tensor(norm[k]) for k in ("state_mean", "state_std"))
-    a_mean, a_std = (torch.tensor(norm[k]) for k in ("action_mean", "action_std"))
+    normalizer = Normalizer.from_dict(norm)
     n_params = sum(p.numel() for p in model.parameters())
 
     def checkpoint(step: int) -> None:
@@ -218,8 +217,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
         rng = np.random.default_rng([cfg.seed, step])
         idx = rng.integers(0, len(ep), size=cfg.batch_size)
         img, wri = augment_batch(ep.image[idx], ep.wrist[idx], rng, cfg.augment)
-        state = (torch.from_numpy(ep.state[idx]) - s_mean) / s_std
-        target = (torch.from_numpy(ep.windows(idx, cfg.horizon)) - a_mean) / a_std
+        state = torch.from_numpy(normalizer.state(ep.state[idx]))
+        target = torch.from_numpy(normalizer.action(ep.windows(idx, cfg.horizon)))
         for g in opt.param_groups:
             g["lr"] = _lr(cfg, step)
         pred = model(img, wri, state, tokens[torch.from_numpy(ep.instruction_id[idx])])
