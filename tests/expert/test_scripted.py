@@ -72,3 +72,15 @@ def test_summarize_counts_per_task():
     t = summarize(rows)
     assert t["a"] == {"episodes": 2, "successes": 1, "success_rate": 0.5, "mean_steps": 190.0}
     assert t["b"]["success_rate"] == 1.0
+
+
+def test_the_phase_table_has_every_phase_in_order_and_only_done_never_ends():
+    from glovla.expert.scripted import _NEXT_PHASE, _PHASE_TABLE, _PHASES
+
+    assert list(_PHASE_TABLE) == list(_PHASES)
+    assert [p for p, row in _PHASE_TABLE.items() if row.ends is None] == ["done"]
+    p, order = "via", ["via"]
+    while p in _NEXT_PHASE:
+        p = _NEXT_PHASE[p]
+        order.append(p)
+    assert order == list(_PHASES)

@@ -20,6 +20,7 @@ the same seed reproduces a demo exactly.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -216,69 +217,97 @@ class ScriptedExpert(BasePolicy):
             self._r_hold = (rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_cur
         rot = np.clip(c.k_rot * rotvec_between(self._r_hold, r_cur) / K.OSC_ROT_SCALE_RAD, -1.0, 1.0)
         tg = self._targets(obs)
-
-        def dist(key, xy_only=False):
-            t = tg[key]
-            e = np.where(np.isnan(t), 0.0, t - eef)
-            return float(np.linalg.norm(e[:2] if xy_only else e))
-
         fingers = np.asarray(obs[K.GRIPPER_QPOS], dtype=float)
         settled = (c.close_settle_m > 0 and self._prev_fingers is not None
                    and float(np.max(np.abs(fingers - self._prev_fingers))) <= c.close_settle_m)
         self._prev_fingers = fingers
 
         # Guards: advance the phase (possibly several in one step) before acting.
+        step = _Step(eef=eef, tg=tg, rot=rot, settled=settled)
         while True:
-            ph, n = self.phase, self.phase_steps
-            over = n >= c.phase_budget
-            nxt = None
-            if ph == "via" and (dist("via") < c.tol_via or over):
-                nxt = "hover"
-            elif ph == "hover" and (
-                (dist("hover", True) < c.tol_hover_xy and abs(tg["hover"][2] - eef[2]) < c.tol_hover_z) or over
-            ):
-                nxt = "pregrasp"
-            elif ph == "pregrasp" and (
-                (dist("pregrasp", True) < c.tol_pregrasp_xy and abs(tg["pregrasp"][2] - eef[2]) < c.tol_hover_z)
-                or over
-            ):
-                nxt = "descend"
-            elif ph == "descend" and (dist("descend") < c.tol_descend or over):
-                lo, _ = self.sim.object_bounds()
-                self._grasp_offset = float(eef[2] - lo[2])
-                nxt = "close"
-            elif ph == "close" and (n >= c.close_steps or (n >= c.close_min_steps and settled)):
-                nxt = "lift"
-            elif ph == "lift" and (abs(tg["lift"][2] - eef[2]) < 0.02 or over):
-                nxt = "carry"
-            elif ph == "carry" and (dist("carry", True) < c.tol_carry_xy or over):
-                nxt = "lower"
-            elif ph == "lower" and (dist("lower") < c.tol_place or over):
-                nxt = "release"
-            elif ph == "release" and n >= c.release_steps:
-                nxt = "retreat"
-            elif ph == "retreat" and (dist("retreat") < 0.02 or over):
-                nxt = "done"
-            if nxt is None:
+            step.n = self.phase_steps
+            step.over = step.n >= c.phase_budget
+            row = _PHASE_TABLE[self.phase]
+            if row.ends is None or not row.ends(self, step):
                 break
-            self.phase, self.phase_steps = nxt, 0
-            tg = self._targets(obs)
-
+            if row.on_exit is not None:
+                row.on_exit(self, step)
+            self.phase, self.phase_steps = _NEXT_PHASE[self.phase], 0
+            step.tg = self._targets(obs)
         ph = self.phase
-        if ph in ("via", "hover", "pregrasp"):
-            a = self._move(eef, tg[ph], rot, LIBERO_OPEN)
-        elif ph == "descend":
-            a = self._move(eef, tg[ph], rot, LIBERO_OPEN, speed=c.descend_speed)
-        elif ph == "close":
-            a = self._move(eef, tg["descend"], rot, LIBERO_CLOSE) * np.r_[0, 0, 0, 1, 1, 1, 1]
-        elif ph in ("lift", "carry", "lower"):
-            a = self._move(eef, tg[ph], rot, LIBERO_CLOSE)
-        elif ph == "release":
-            a = np.r_[0.0, 0.0, 0.0, rot, LIBERO_OPEN]
-        elif ph == "retreat":
-            a = self._move(eef, tg["retreat"], rot, LIBERO_OPEN)
-        else:  # done: hold still, gripper open
-            a = np.r_[0.0, 0.0, 0.0, rot, LIBERO_OPEN]
+        a = _PHASE_TABLE[ph].act(self, step, ph)
         self.phase_steps += 1
         self.phase_log.append(ph)
         return {"actions": np.clip(a, -1.0, 1.0)[None, :]}
+
+
+# ---------------------------------------------------------------------------------- phase table
+@dataclass
+class _Step:
+    """What one query knows: the end effector (m), the phase targets (m), the rotation command,
+    whether the fingers settled, and the current phase's step count and budget flag."""
+
+    eef: np.ndarray
+    tg: dict
+    rot: np.ndarray
+    settled: bool
+    n: int = 0
+    over: bool = False
+
+    def dist(self, key: str, xy_only: bool = False) -> float:
+        """Distance from the end effector to target ``key`` (NaN axes ignored), m."""
+        t = self.tg[key]
+        e = np.where(np.isnan(t), 0.0, t - self.eef)
+        return float(np.linalg.norm(e[:2] if xy_only else e))
+
+
+@dataclass(frozen=True)
+class _Phase:
+    """One row of the expert's phase table: when the phase ends (``None``: never), what happens
+    as it ends, and the action while in it. ``act(expert, step, phase)``."""
+
+    ends: Callable[[ScriptedExpert, _Step], bool] | None
+    act: Callable[[ScriptedExpert, _Step, str], np.ndarray]
+    on_exit: Callable[[ScriptedExpert, _Step], None] | None = None
+
+
+def _at_hover_height(e: ScriptedExpert, s: _Step, key: str, tol_xy: float) -> bool:
+    return s.dist(key, True) < tol_xy and abs(s.tg[key][2] - s.eef[2]) < e.config.tol_hover_z
+
+
+def _remember_grasp_height(e: ScriptedExpert, s: _Step) -> None:
+    lo, _ = e.sim.object_bounds()
+    e._grasp_offset = float(s.eef[2] - lo[2])  # grip-site height above the object bottom
+
+
+def _open_move(e, s, ph):
+    return e._move(s.eef, s.tg[ph], s.rot, LIBERO_OPEN)
+
+
+def _closed_move(e, s, ph):
+    return e._move(s.eef, s.tg[ph], s.rot, LIBERO_CLOSE)
+
+
+def _hold(e, s, ph):  # no translation; keep the orientation; gripper open
+    return np.r_[0.0, 0.0, 0.0, s.rot, LIBERO_OPEN]
+
+
+_PHASE_TABLE: dict[str, _Phase] = {
+    "via": _Phase(lambda e, s: s.dist("via") < e.config.tol_via or s.over, _open_move),
+    "hover": _Phase(lambda e, s: _at_hover_height(e, s, "hover", e.config.tol_hover_xy) or s.over, _open_move),
+    "pregrasp": _Phase(lambda e, s: _at_hover_height(e, s, "pregrasp", e.config.tol_pregrasp_xy) or s.over,
+                       _open_move),
+    "descend": _Phase(lambda e, s: s.dist("descend") < e.config.tol_descend or s.over,
+                      lambda e, s, ph: e._move(s.eef, s.tg[ph], s.rot, LIBERO_OPEN, speed=e.config.descend_speed),
+                      on_exit=_remember_grasp_height),
+    # the close holds position (translation masked) while the fingers close
+    "close": _Phase(lambda e, s: s.n >= e.config.close_steps or (s.n >= e.config.close_min_steps and s.settled),
+                    lambda e, s, ph: e._move(s.eef, s.tg["descend"], s.rot, LIBERO_CLOSE) * np.r_[0, 0, 0, 1, 1, 1, 1]),
+    "lift": _Phase(lambda e, s: abs(s.tg["lift"][2] - s.eef[2]) < 0.02 or s.over, _closed_move),
+    "carry": _Phase(lambda e, s: s.dist("carry", True) < e.config.tol_carry_xy or s.over, _closed_move),
+    "lower": _Phase(lambda e, s: s.dist("lower") < e.config.tol_place or s.over, _closed_move),
+    "release": _Phase(lambda e, s: s.n >= e.config.release_steps, _hold),
+    "retreat": _Phase(lambda e, s: s.dist("retreat") < 0.02 or s.over, _open_move),
+    "done": _Phase(None, _hold),
+}
+_NEXT_PHASE = dict(zip(_PHASES[:-1], _PHASES[1:]))  # the phases run in _PHASES order
