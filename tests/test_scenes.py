@@ -83,3 +83,50 @@ def test_a_user_scene_plugs_in_through_the_protocol(sim):
     assert red.mean() > (img_clean[..., 0] - img_clean[..., 1]).mean() + 20  # the floor turned red
     sim.reset("ketchup", 0)  # and back
     assert sim.scene is None
+
+
+def _scene_file(tmp_path, scene_id="my-clutter", **changes):
+    import json
+
+    spec = {"id": scene_id, "difficulty": "easy", "seed": 4242,
+            "perturbations": [{"type": "clutter", "severity": 2}], "description": "a user's scene", **changes}
+    path = tmp_path / f"{scene_id}.json"
+    path.write_text(json.dumps(spec))
+    return str(path)
+
+
+def test_a_users_scene_file_resolves_validates_and_counts_as_a_challenge_scene(tmp_path):
+    from glovla.challenge import SceneSpecError
+    from glovla.scenes import spec_of, suite_of
+
+    path = _scene_file(tmp_path)
+    assert resolve(path).id == "my-clutter" and spec_of(path).seed == 4242
+    assert suite_of(path) == "libero_challenge"
+    with pytest.raises(SceneSpecError, match="shipped LIBERO-Challenge scene"):
+        spec_of(_scene_file(tmp_path, "clutter-3"))
+    with pytest.raises(SceneSpecError, match="severity"):
+        spec_of(_scene_file(tmp_path, "bad", perturbations=[{"type": "clutter", "severity": 9}]))
+    with pytest.raises(KeyError, match="does not exist"):
+        resolve(str(tmp_path / "nope.json"))
+
+
+def test_scene_files_join_the_scenes_argument(tmp_path):
+    from glovla.cli import _challenge_scenes
+
+    path = _scene_file(tmp_path)
+    assert _challenge_scenes(["clean", path]) == [None, path]
+    assert _challenge_scenes([path, "clutter-1"]) == ["clutter-1", path]
+    assert len(_challenge_scenes(None)) == 50
+
+
+@pytest.mark.sim
+def test_rollout_in_a_users_scene_file(tmp_path, capsys):
+    import json
+
+    from glovla.cli import main
+
+    path = _scene_file(tmp_path)
+    assert main(["rollout", "--method", "glovla", "--policy", "oracle", "--task", "ketchup", "--scene", path,
+                 "--image-size", "32", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["scene"] == path and rec["suite"] == "libero_challenge" and rec["success"] is True

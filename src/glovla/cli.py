@@ -421,9 +421,9 @@ def cmd_rollout(args) -> int:
     task = get_task(args.task)
     scene = None if is_clean(args.scene) else args.scene
     if scene is not None:
-        from glovla.challenge import get_scene
+        from glovla.scenes import spec_of
 
-        get_scene(scene)
+        spec_of(scene)  # an unknown id or a bad scene file fails here, before the simulator starts
     size = _image_size_for(args.method, args.policy, args.image_size)
     seed = episode_seed(args.seed, task.index, args.init)
     cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**_transport_overrides(args.transport)),
@@ -456,12 +456,16 @@ def cmd_rollout(args) -> int:
 def _challenge_scenes(values) -> list:
     """``--scenes`` for challenge commands: ids, difficulties, types, or 'clean' (None)."""
     from glovla.challenge import CLEAN, select
+    from glovla.scenes import is_scene_file, spec_of
 
-    keys = [v for v in (values or []) if v != CLEAN]
+    files = [v for v in (values or []) if is_scene_file(v)]
+    for f in files:
+        spec_of(f)  # validated now, before any work
+    keys = [v for v in (values or []) if v != CLEAN and v not in files]
     out = [None] if values and CLEAN in values else []
-    if keys or not values:
+    if keys or not values:  # nothing but 'clean' and files given: no shipped scenes
         out += [s.id for s in select(keys)]
-    return out
+    return out + files
 
 
 def cmd_challenge_list(args) -> int:
@@ -525,9 +529,9 @@ def cmd_challenge_render(args) -> int:
     if args.scene:
         scene = None if is_clean(args.scene) else args.scene
         if scene is not None:
-            from glovla.challenge import get_scene
+            from glovla.scenes import spec_of
 
-            get_scene(scene)
+            spec_of(scene)
         out = preview.render_scene(args.task, scene, args.out, init_index=args.init, image_size=args.image_size)
     else:
         scenes = _challenge_scenes(args.scenes)
@@ -653,7 +657,7 @@ def build_parser() -> argparse.ArgumentParser:
     ro.add_argument("--policy", required=True, help=f"{spec_help()}, or grasp=SPEC,place=SPEC")
     ro.add_argument("--task", required=True)
     ro.add_argument("--init", type=int, default=0, help="official init state index")
-    ro.add_argument("--scene", help="LIBERO-Challenge scene id (default: clean)")
+    ro.add_argument("--scene", help="LIBERO-Challenge scene id or a scene file (FILE.json; default: clean)")
     ro.add_argument("--seed", type=int, default=0)
     ro.add_argument("--image-size", type=int, default=None)
     ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE")
@@ -679,7 +683,7 @@ def build_parser() -> argparse.ArgumentParser:
     cf.set_defaults(fn=cmd_challenge_feasibility)
     cr = ch.add_parser("render", help="picture of one scene, or a contact sheet of many (agentview | wrist)")
     cr.add_argument("--task", required=True)
-    cr.add_argument("--scene", help="one scene id (or 'clean'); without it, a contact sheet")
+    cr.add_argument("--scene", help="one scene id, a scene file (FILE.json) or 'clean'; without it, a contact sheet")
     cr.add_argument("--scenes", nargs="*", help="contact-sheet scenes (default: clean + all 50)")
     cr.add_argument("--init", type=int, default=0, help="official init state index")
     cr.add_argument("--image-size", type=int, default=None)

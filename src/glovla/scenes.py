@@ -6,6 +6,8 @@ above the suites and maps what a user types to a builder:
 
 - ``None`` or ``"clean"`` -> the clean task (``None``);
 - a LIBERO-Challenge scene id (``"clutter-3"``) or :class:`glovla.challenge.SceneSpec`;
+- a user's scene file (``my-scene.json``, the LIBERO-Challenge spec format; validated, and its id
+  may not be one of the shipped scenes');
 - anything that already is a :class:`~glovla.sim.scene.SceneBuilder` (a new suite's scene).
 
 A new suite adds one entry to :data:`SUITES`. Example::
@@ -18,6 +20,7 @@ A new suite adds one entry to :data:`SUITES`. Example::
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from types import MappingProxyType
 
 from glovla.constants import SIM_IMAGE_SIZE
@@ -25,11 +28,32 @@ from glovla.sim.env import LiberoSim, SimConfig
 from glovla.sim.scene import SceneBuilder, is_clean
 
 
+def is_scene_file(scene) -> bool:
+    """Whether ``scene`` names a scene file (a string ending in ``.json``) rather than an id."""
+    return isinstance(scene, str) and scene.endswith(".json")
+
+
+def spec_of(scene):
+    """The :class:`glovla.challenge.SceneSpec` of a LIBERO-Challenge id or a scene file."""
+    from glovla.challenge import SceneSpecError, get_scene, scene_ids
+    from glovla.challenge.registry import load_scene_file
+
+    if not is_scene_file(scene):
+        return get_scene(scene)  # KeyError names the valid ids
+    path = Path(scene)
+    if not path.is_file():
+        raise KeyError(f"scene file {scene!r} does not exist")
+    spec = load_scene_file(path)  # SceneSpecError names the field
+    if spec.id in scene_ids():
+        raise SceneSpecError(f"{path}: id {spec.id!r} is a shipped LIBERO-Challenge scene; give the file another id")
+    return spec
+
+
 def _challenge(scene) -> SceneBuilder:
-    from glovla.challenge import ChallengeSceneBuilder, SceneSpec, get_scene
+    from glovla.challenge import ChallengeSceneBuilder, SceneSpec
 
     if isinstance(scene, str | SceneSpec):
-        return ChallengeSceneBuilder(get_scene(scene))  # KeyError names the valid ids
+        return ChallengeSceneBuilder(spec_of(scene))
     raise KeyError(scene)
 
 

@@ -210,11 +210,12 @@ def group_stats(records: list[dict]) -> list[dict]:
     scenes (std ``None`` for one scene). Groups: all scenes, the easy ones, each type's easy ones,
     medium, hard.
     """
-    from glovla.challenge import TYPES, get_scene
+    from glovla.challenge import TYPES
+    from glovla.scenes import spec_of
 
     per_method = {m: _scene_rates(scene_task_rates(records), m) for m in METHODS}
     scenes = sorted({s for m in METHODS for s in per_method[m]})
-    specs = {s: get_scene(s) for s in scenes}
+    specs = {s: spec_of(s) for s in scenes}  # shipped ids, or users' scene files
     groups = [("All", "All challenge scenes", "all", scenes),
               ("Easy", "Single perturbations", "easy", [s for s in scenes if specs[s].difficulty == "easy"])]
     groups += [("", t.replace("_", " ").capitalize(), t.replace("_", " "),
