@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from glovla.constants import CLEAN_SCENE
 from glovla.evaluation.records import EpisodeRecord, read_record
 from glovla.expert.rollout import episode_seed
 from glovla.io import JsonlStore
 from glovla.parallel import run_jobs, worker_state
-from glovla.scenes import suite_of
+from glovla.scenes import is_scene_file, suite_of
 from glovla.sim import get_task
 
 EPISODES_PER_RUN = 10
@@ -148,7 +149,10 @@ def eval_job(job: dict) -> dict:
 
 def video_path(job: dict) -> str:
     """Where an episode's GIF goes, relative to the output directory."""
-    return f"videos/{job['method']}/{job['scene'] or 'clean'}/{job['task']}_{int(job['init_index']):02d}.gif"
+    scene = job["scene"] or CLEAN_SCENE
+    if is_scene_file(scene):
+        scene = Path(scene).stem  # a user's scene file: its id, not its path
+    return f"videos/{job['method']}/{scene}/{job['task']}_{int(job['init_index']):02d}.gif"
 
 
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
