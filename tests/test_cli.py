@@ -131,3 +131,47 @@ def test_eval_exits_3_when_episodes_end_in_errors(capsys, tmp_path):
     assert rc == 3
     recs = [json.loads(x) for x in (tmp_path / "ev" / "records.jsonl").read_text().splitlines()]
     assert len(recs) == 2 and all(r["error"] for r in recs)
+
+
+def test_outputs_are_checked_before_any_work(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    cases = [
+        (["eval", "--method", "glovla", "--policy", "oracle", "--out", str(afile)], "exists and is not a directory"),
+        (["report", str(tmp_path), "--out", str(afile)], "exists and is not a directory"),
+        (["challenge", "render", "--task", "ketchup", "--scene", "clutter-1", "--out", str(tmp_path)],
+         "is a directory"),
+        (["challenge", "render", "--task", "ketchup", "--scene", "clutter-1", "--out", str(tmp_path / "no/x.png")],
+         "does not exist"),
+        (["rollout", "--method", "glovla", "--policy", "oracle", "--task", "ketchup", "--video", str(tmp_path)],
+         "is a directory"),
+    ]
+    for argv, match in cases:
+        assert main(argv) == 2, argv
+        assert match in capsys.readouterr().err, argv
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # nothing created
+
+
+def _unshare_ro_available() -> bool:
+    import shutil
+    import subprocess
+
+    if shutil.which("unshare") is None:
+        return False
+    r = subprocess.run(["unshare", "-m", "true"], capture_output=True)
+    return r.returncode == 0
+
+
+@pytest.mark.skipif(not _unshare_ro_available(), reason="needs `unshare -m` (root) for a read-only mount")
+def test_a_read_only_output_location_is_a_clear_error(tmp_path):
+    import subprocess
+    import sys
+
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    script = (f"mount -t tmpfs -o size=1m tmpfs {ro} && mount -o remount,ro {ro} && "
+              f"exec {sys.executable} -m glovla.cli eval --method glovla --policy oracle --tasks ketchup "
+              f"--runs 1 --episodes 1 --out {ro}/ev")
+    r = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert "not writable (read-only file system" in r.stderr and "Traceback" not in r.stderr

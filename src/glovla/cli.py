@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -563,7 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--train-steps", type=int, default=400, help="training steps per policy (--from-scratch)")
     d.add_argument("--image-size", type=int, default=K.POLICY_IMAGE_SIZE, help="camera images, pixels (--from-scratch)")
     d.add_argument("--seed", type=int, default=0)
-    d.set_defaults(fn=cmd_demo)
+    d.set_defaults(fn=cmd_demo, outputs={"out": "dir"})
 
     t = sub.add_parser("tasks", help="list the LIBERO-Object tasks")
     t.add_argument("--json", action="store_true")
@@ -590,7 +591,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scripted-expert overrides, e.g. max_grasp_depth_m=inf "
                         "(no grasp-depth limit, as the first demos)")
     g.add_argument("--json", action="store_true")
-    g.set_defaults(fn=cmd_demos_generate)
+    g.set_defaults(fn=cmd_demos_generate, outputs={"out": "dir"})
     i = dm.add_parser("info", help="summarize a demo file")
     i.add_argument("file")
     i.add_argument("--json", action="store_true")
@@ -606,7 +607,7 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--r-o", type=float, default=0.20, help="grasp-region radius r_o, m")
     x.add_argument("--r-b", type=float, default=0.20, help="place-region radius r_b, m")
     x.add_argument("--json", action="store_true")
-    x.set_defaults(fn=cmd_extract)
+    x.set_defaults(fn=cmd_extract, outputs={"out": "dir"})
 
     ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
     ev.add_argument("--backend", default="local", choices=["local", "ray"],
@@ -643,13 +644,13 @@ def build_parser() -> argparse.ArgumentParser:
                          "clip regions")
     ev.add_argument("--out", required=True)
     ev.add_argument("--json", action="store_true")
-    ev.set_defaults(fn=cmd_eval)
+    ev.set_defaults(fn=cmd_eval, outputs={"out": "dir"})
 
     rp = sub.add_parser("report", help="tables from episode records alone (Markdown, CSV, LaTeX)")
     rp.add_argument("dirs", nargs="+", help="glovla eval output directories")
     rp.add_argument("--out", required=True)
     rp.add_argument("--json", action="store_true")
-    rp.set_defaults(fn=cmd_report)
+    rp.set_defaults(fn=cmd_report, outputs={"out": "dir"})
 
 
     ro = sub.add_parser("rollout", help="one episode with any policy spec (record as JSON, optional GIF)")
@@ -664,7 +665,7 @@ def build_parser() -> argparse.ArgumentParser:
     ro.add_argument("--video", help="write the agentview frames to this GIF")
     ro.add_argument("--fps", type=int, default=20)
     ro.add_argument("--json", action="store_true")
-    ro.set_defaults(fn=cmd_rollout)
+    ro.set_defaults(fn=cmd_rollout, outputs={"video": "file"})
 
     ch = sub.add_parser("challenge", help="LIBERO-Challenge: the 50 perturbed scenes").add_subparsers(
         dest="challenge_cmd", required=True)
@@ -680,7 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
     cf.add_argument("--seed", type=int, default=0)
     cf.add_argument("--out", default="runs/feasibility", help="records (resumed) and feasibility.json")
     cf.add_argument("--json", action="store_true")
-    cf.set_defaults(fn=cmd_challenge_feasibility)
+    cf.set_defaults(fn=cmd_challenge_feasibility, outputs={"out": "dir"})
     cr = ch.add_parser("render", help="picture of one scene, or a contact sheet of many (agentview | wrist)")
     cr.add_argument("--task", required=True)
     cr.add_argument("--scene", help="one scene id, a scene file (FILE.json) or 'clean'; without it, a contact sheet")
@@ -689,7 +690,7 @@ def build_parser() -> argparse.ArgumentParser:
     cr.add_argument("--image-size", type=int, default=None)
     cr.add_argument("--workers", type=int, default=1)
     cr.add_argument("--out", required=True, help="PNG path")
-    cr.set_defaults(fn=cmd_challenge_render)
+    cr.set_defaults(fn=cmd_challenge_render, outputs={"out": "file"})
 
     from glovla.policies.server import build_parser as _serve_parser
 
@@ -719,7 +720,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--cameras", nargs="+", choices=["agentview", "wrist"], default=["agentview", "wrist"],
                     help="cameras the network looks at (wrist: the wrist-only variant)")
     tr.add_argument("--json", action="store_true")
-    tr.set_defaults(fn=cmd_train)
+    tr.set_defaults(fn=cmd_train, outputs={"out": "dir"})
 
     ap = sub.add_parser("augment-preview", help="a PNG of a demo's frames as the training recipe shows them")
     ap.add_argument("--data", required=True, help="an HDF5 demo or clip file")
@@ -730,13 +731,49 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--frames", type=int, default=3, help="frames, evenly spaced through the demo")
     ap.add_argument("--samples", type=int, default=6, help="augmented draws per frame")
     ap.add_argument("--seed", type=int, default=0)
-    ap.set_defaults(fn=cmd_augment_preview)
+    ap.set_defaults(fn=cmd_augment_preview, outputs={"out": "file"})
     return p
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path.absolute()
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_outputs(args) -> None:
+    """Every output path of a command, checked before any work: one place, one message style.
+
+    ``args.outputs`` (set per subcommand) maps an argument to ``"dir"`` (created if missing; must
+    not be a file) or ``"file"`` (its directory must exist; must not be a directory). Either must
+    be writable: a read-only file system or a missing permission fails here, not after the work.
+    """
+    for name, kind in getattr(args, "outputs", {}).items():
+        value = getattr(args, name, None)
+        if not value:
+            continue
+        flag = "--" + name.replace("_", "-")
+        path = Path(value)
+        if kind == "dir" and path.exists() and not path.is_dir():
+            raise ValueError(f"{flag} {value}: exists and is not a directory (give a directory)")
+        if kind == "file":
+            if path.is_dir():
+                raise ValueError(f"{flag} {value}: is a directory (give a file name)")
+            if not path.absolute().parent.is_dir():
+                raise ValueError(f"{flag} {value}: directory {path.absolute().parent} does not exist")
+        base = _nearest_existing(path if kind == "dir" else path.absolute().parent)
+        if not base.is_dir():
+            raise ValueError(f"{flag} {value}: {base} is not a directory")
+        if not os.access(base, os.W_OK):
+            raise PermissionError(f"{flag} {value}: {base} is not writable (read-only file system or no "
+                                  f"permission); write somewhere else")
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        check_outputs(args)
         return int(args.fn(args) or 0)
     except KeyboardInterrupt:
         print("glovla: interrupted", file=sys.stderr)

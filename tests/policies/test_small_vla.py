@@ -295,3 +295,28 @@ def test_shipped_checkpoints_give_the_actions_they_gave_when_trained():
     for role in ("grasp", "place", "full"):
         got = SmallVLAPolicy(root / role).infer(obs)["actions"]
         np.testing.assert_allclose(got, np.asarray(expected[role]), atol=1e-4, err_msg=role)
+
+
+def test_truncated_or_corrupt_checkpoint_files_name_the_file(dataset, tmp_path):
+    src = tmp_path / "c"
+    train([dataset], src, TrainConfig(steps=2, batch_size=4, horizon=4, ckpt_every=1), progress=False)
+    cases = {"model.safetensors": ("not a readable safetensors file", CheckpointError),
+             "config.json": ("not valid JSON", CheckpointError)}
+    for name, (match, err) in cases.items():
+        for content in (b"", (src / name).read_bytes()[:300], b"\x00\xff" * 50):  # empty, truncated, random
+            bad = tmp_path / f"bad-{name}"
+            shutil.rmtree(bad, ignore_errors=True)
+            shutil.copytree(src, bad)
+            (bad / name).write_bytes(content)
+            with pytest.raises(err, match=match) as exc:
+                load_checkpoint(bad)
+            assert str(bad / name) in str(exc.value)
+    for name, match in (("train_state.json", "cannot resume from it"),
+                        ("optimizer.safetensors", "not a readable safetensors file")):
+        bad = tmp_path / f"resume-{name}"
+        shutil.rmtree(bad, ignore_errors=True)
+        shutil.copytree(src, bad)
+        (bad / name).write_bytes((bad / name).read_bytes()[:100])
+        with pytest.raises(ValueError, match=match) as exc:
+            train([dataset], bad, TrainConfig(steps=2, batch_size=4, horizon=4, ckpt_every=1), progress=False)
+        assert name in str(exc.value)

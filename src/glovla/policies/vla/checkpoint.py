@@ -40,7 +40,13 @@ def read_config(ckpt_dir) -> dict:
     path = Path(ckpt_dir) / CONFIG
     if not path.is_file():
         raise CheckpointError(f"{ckpt_dir}: no {CONFIG} (not a small-VLA checkpoint directory)")
-    cfg = json.loads(path.read_text())
+    try:
+        cfg = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"{path}: not valid JSON ({exc}); the file is truncated or corrupt - "
+                              f"copy or train the checkpoint again") from None
+    if not isinstance(cfg, dict):
+        raise CheckpointError(f"{path}: expected a JSON object, got {type(cfg).__name__}")
     if cfg.get("format") != FORMAT:
         raise CheckpointError(f"{path}: format {cfg.get('format')!r}, expected {FORMAT!r}")
     if cfg.get("format_version") != FORMAT_VERSION:
@@ -70,7 +76,11 @@ def load_checkpoint(ckpt_dir):
     wpath = Path(ckpt_dir) / WEIGHTS
     if not wpath.is_file():
         raise CheckpointError(f"{ckpt_dir}: no {WEIGHTS}")
-    tensors = st.load_file(str(wpath))
+    try:
+        tensors = st.load_file(str(wpath))
+    except Exception as exc:  # safetensors raises its own error type for bad headers and short files
+        raise CheckpointError(f"{wpath}: not a readable safetensors file ({exc}); the file is truncated or "
+                              f"corrupt - copy or train the checkpoint again") from None
     expected = model.state_dict()
     missing = sorted(set(expected) - set(tensors))
     extra = sorted(set(tensors) - set(expected))

@@ -119,7 +119,11 @@ def _save_optimizer(path: Path, opt) -> dict:
 
 def _load_optimizer(path: Path, opt, groups: dict) -> None:
     st = require("safetensors.torch")
-    tensors = st.load_file(str(path))
+    try:
+        tensors = st.load_file(str(path))
+    except Exception as exc:  # safetensors' own error type for bad headers and short files
+        raise ValueError(f"{path}: not a readable safetensors file ({exc}); delete {path.parent} to train "
+                         f"from the start") from None
     state: dict = {}
     for key, v in tensors.items():
         idx, k = key.split(".", 1)
@@ -184,7 +188,12 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     start, losses, elapsed = 0, [], 0.0
     state_path = out / TRAIN_STATE
     if state_path.is_file():  # resume
-        st = json.loads(state_path.read_text())
+        try:
+            st = json.loads(state_path.read_text(encoding="utf-8"))
+            st["fingerprint"], st["train_config"], st["optimizer"], st["step"], st["losses"], st["elapsed_s"]
+        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as exc:
+            raise ValueError(f"{state_path}: cannot resume from it ({type(exc).__name__}: {exc}); the file is "
+                             f"truncated or corrupt - delete {out} to train from the start") from None
         if st["fingerprint"] != fp or st["train_config"] != cfg.to_dict():
             raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
                              f"use a new --out or delete it")
