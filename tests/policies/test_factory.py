@@ -87,3 +87,43 @@ def test_the_scheme_registry_drives_parsing_help_and_serving():
         scheme("ckpt:")
     with pytest.raises(ValueError, match="unknown policy spec"):
         scheme("oracle2")
+
+
+def test_remote_specs_take_timeouts_and_retries_as_a_query():
+    from glovla.policies.factory import spec_identity
+
+    p = make_policies("fullvla", "openpi://127.0.0.1:9?timeout=2.5&retries=0&connect_timeout=1", sim=None)["full"]
+    assert (p.request_timeout_s, p.retries, p.connect_timeout_s) == (2.5, 0, 1.0) and p.uri == "ws://127.0.0.1:9"
+    g = make_policies("glovla", "grasp=gr00t://127.0.0.1:9?timeout=3,place=oracle", sim=None)["grasp"]
+    assert g.timeout_ms == 3000
+    for bad, match in (("openpi://h:9?wait=1", "unknown option 'wait'"), ("openpi://h:9?timeout=x", "not a number"),
+                       ("openpi://h:9?timeout=0", "must be > 0"), ("gr00t://h:9?retries=-1", "must be >= 0"),
+                       ("gr00t://h:9?connect_timeout=1", "openpi option")):
+        with pytest.raises(ValueError, match=match):
+            make_policies("fullvla", bad, sim=None)
+    # client settings do not change what names the policy in records
+    assert spec_identity("openpi://h:9?timeout=2") == "openpi://h:9"
+    assert spec_identity("grasp=gr00t://h:9?retries=1,place=ckpt:a?b") == "grasp=gr00t://h:9,place=ckpt:a?b"
+
+
+def test_eval_policy_ids_leave_out_client_settings():
+    from glovla.evaluation.protocol import plan
+
+    jobs = plan(["ketchup"], 1, 1, "fullvla", "openpi://127.0.0.1:9?timeout=5", seed=0, image_size=64)
+    assert jobs[0]["policy_id"] == "openpi://127.0.0.1:9" and jobs[0]["policy"].endswith("?timeout=5")
+
+
+def test_serve_on_a_port_in_use_or_a_foreign_host_is_a_clear_error(capsys):
+    import argparse
+    import socket
+
+    from glovla.policies.server import run_from_args
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        assert run_from_args(argparse.Namespace(policy="zero", host="127.0.0.1", port=port)) == 2
+        assert f"cannot serve on 127.0.0.1:{port}" in capsys.readouterr().err
+    assert run_from_args(argparse.Namespace(policy="zero", host="no-such-host.invalid", port=0)) == 2
+    assert "cannot serve on no-such-host.invalid" in capsys.readouterr().err

@@ -73,7 +73,9 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     # the policy id names the spec and the overrides (for tables); the resolved transport config
     # (every field, defaults included) decides whether an old record counts as done, so records
     # made under other defaults are run again rather than mixed in
-    policy_id = policy_spec + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
+    from glovla.policies.factory import spec_identity
+
+    policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
     if corruption is not None:
         policy_id += f"|corruption={corruption}"
     resolved = resolved_transport(transport)

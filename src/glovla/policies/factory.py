@@ -66,16 +66,60 @@ def _ckpt(arg, sim, role, seed):
     return SmallVLAPolicy(arg)
 
 
+#: Remote specs take client settings as a query: ``openpi://HOST:PORT?timeout=5&retries=1``.
+REMOTE_OPTIONS = {"timeout": "s per request", "connect_timeout": "s to connect (openpi)", "retries": "retries"}
+
+
+def _remote_options(spec: str) -> dict:
+    """``?timeout=5&retries=1`` of a remote spec, validated: ``{"timeout": 5.0, "retries": 1}``."""
+    u = urlsplit(spec)
+    out: dict = {}
+    for pair in filter(None, u.query.split("&")):
+        name, _, value = pair.partition("=")
+        if name not in REMOTE_OPTIONS:
+            raise ValueError(f"policy spec {spec!r}: unknown option {name!r}; valid: "
+                             f"{', '.join(f'{k} ({v})' for k, v in REMOTE_OPTIONS.items())}")
+        try:
+            out[name] = int(value) if name == "retries" else float(value)
+        except ValueError:
+            raise ValueError(f"policy spec {spec!r}: {name}={value!r} is not a number") from None
+        if (name == "retries" and out[name] < 0) or (name != "retries" and not out[name] > 0):
+            raise ValueError(f"policy spec {spec!r}: {name} must be {'>= 0' if name == 'retries' else '> 0'}")
+    return out
+
+
+def spec_identity(spec: str) -> str:
+    """``spec`` without the client settings of its remote parts (``?timeout=...``): what names the
+    policy in records (a new timeout must not make recorded episodes look like another policy's)."""
+    parts = []
+    for part in spec.split(","):
+        head, sep, rest = part.partition("=") if "=" in part.split(":", 1)[0] else ("", "", part)
+        if rest.strip().startswith(("openpi://", "gr00t://")):
+            rest = rest.split("?", 1)[0]
+        parts.append(f"{head}{sep}{rest}")
+    return ",".join(parts)
+
+
 def _openpi(arg, sim, role, seed):
     from glovla.policies.clients.openpi import OpenPIClientPolicy
 
-    return OpenPIClientPolicy(*_host_port(f"openpi://{arg}", 8000))
+    spec = f"openpi://{arg}"
+    o = _remote_options(spec)
+    kw = {k: v for k, v in (("request_timeout_s", o.get("timeout")), ("connect_timeout_s", o.get("connect_timeout")),
+                            ("retries", o.get("retries"))) if v is not None}
+    return OpenPIClientPolicy(*_host_port(spec, 8000), **kw)
 
 
 def _gr00t(arg, sim, role, seed):
     from glovla.policies.clients.gr00t import Gr00tClientPolicy
 
-    return Gr00tClientPolicy(*_host_port(f"gr00t://{arg}", 5555))
+    spec = f"gr00t://{arg}"
+    o = _remote_options(spec)
+    if "connect_timeout" in o:
+        raise ValueError(f"policy spec {spec!r}: connect_timeout is an openpi option (GR00T: timeout, retries)")
+    kw = {k: v for k, v in (("timeout_ms", None if "timeout" not in o else int(1000 * o["timeout"])),
+                            ("retries", o.get("retries"))) if v is not None}
+    return Gr00tClientPolicy(*_host_port(spec, 5555), **kw)
 
 
 def _lerobot(arg, sim, role, seed):

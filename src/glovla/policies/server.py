@@ -262,7 +262,13 @@ def run_from_args(args: argparse.Namespace) -> int:
         return 2
     server = PolicyServer(policy, host=args.host, port=args.port)
     try:
-        server.start()
+        try:
+            server.start()
+        except OSError as exc:  # port in use, an address not on this machine, a host that does not resolve
+            print(f"error: cannot serve on {args.host}:{args.port}: {exc.strerror or exc} "
+                  f"(is another server listening there, or is --host an address of this machine?)",
+                  file=sys.stderr)
+            return 2
         print(f"serving {args.policy} on {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
         while server.running:
             time.sleep(0.5)
