@@ -187,6 +187,23 @@ class Rotation:
         return f"Rotation(wxyz={np.round(self._q, 6).tolist()})"
 
 
+def quat_mul_wxyz(a, b) -> np.ndarray:
+    """Hamilton product of two (w, x, y, z) quaternions as stored, (4,); no normalization.
+
+    For composing quaternions read from MuJoCo's state (``qpos``), which may be off unit length by
+    ~1e-8 (LIBERO's object sampler): the result keeps their exact values, so scene layouts built
+    from them stay bit-for-bit what they were. Elsewhere use :class:`Rotation`.
+    """
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ])
+
+
 def axis_angle_from_xyzw(quat_xyzw) -> np.ndarray:
     """Unit quaternion (x, y, z, w) -> axis-angle (3,) rad, as openpi's LIBERO example computes it.
 

@@ -172,3 +172,31 @@ def test_switching_back_to_clean_restores_the_clean_scene(scene_sim, sim):
     sim.reset(TASK, 2)
     assert scene_sim.scene is None
     np.testing.assert_array_equal(scene_sim.get_state(), sim.get_state())
+
+
+#: sha256 (first 16 hex) of the placed state (warm-up off) and of the look (agentview camera, lights,
+#: material colours), as the revision that ran the published LIBERO-Challenge sweeps built them.
+#: A change here changes the benchmark: it needs a reason found with the privileged expert and
+#: the feasibility table rerun (see the README).
+SCENE_DIGESTS = {
+    ("hard-03", "butter", 0): ("6f222bb967758b13", "f971ad6e8864109f"),
+    ("medium-06", "ketchup", 5): ("46edfaf6c670ccc0", "6d98db7bd72207b1"),
+    ("hard-08", "chocolate_pudding", 1): ("fdad5ce2ce527c63", "6d2fc56b0284282f"),
+    ("visual-shift-5", "milk", 2): ("484194ce1865cb08", "1a31aaad36e43765"),
+    ("obstruction-6", "cream_cheese", 3): ("c36d4e27d9543486", "f47447c807b8b288"),
+}
+
+
+def test_scenes_are_bit_identical_to_the_ones_the_sweeps_ran(scene_sim):
+    import hashlib
+
+    def digest(a):
+        return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
+
+    for (scene, task, init), (state_d, look_d) in SCENE_DIGESTS.items():
+        scene_sim.reset(task, init, scene=scene, warmup=False)
+        raw = scene_sim.raw_env.env.sim.model._model
+        cam = raw.camera("agentview").id
+        look = np.r_[raw.cam_pos[cam], raw.cam_quat[cam], raw.light_dir.ravel(), raw.light_diffuse.ravel(),
+                     raw.mat_rgba.ravel()]
+        assert (digest(scene_sim.get_state()), digest(look)) == (state_d, look_d), (scene, task, init)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from glovla.challenge.perturbations import SceneSpec
-from glovla.geometry import Rotation
+from glovla.geometry import Rotation, quat_mul_wxyz
 
 #: Materials a visual shift recolours (and retextures): the floor and the walls.
 _MATERIALS = ("floorplane", "walls_mat")
@@ -119,8 +119,8 @@ def apply_look(raw, orig: dict, look: dict) -> None:
     camera = look.get("camera")
     if camera is not None:
         raw.cam_pos[cam] = o["cam_pos"] + camera["shift"]
-        raw.cam_quat[cam] = (Rotation.from_axis_angle(camera["rot_axis"], camera["rot_rad"])
-                          * Rotation.from_wxyz(o["cam_quat"])).wxyz()
+        turn = Rotation.from_axis_angle(camera["rot_axis"], camera["rot_rad"]).wxyz()
+        raw.cam_quat[cam] = quat_mul_wxyz(turn, o["cam_quat"])  # the model's quaternion as stored
         raw.cam_fovy[cam] = o["cam_fovy"] + camera["fov_delta"]
     mats = look.get("materials")
     if mats is not None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from glovla.challenge import assets
 from glovla.challenge.perturbations import SceneBuildError, SceneSpec
-from glovla.geometry import RADIAL_BINS, Rotation, rotation_2d, segment_distance
+from glovla.geometry import RADIAL_BINS, Rotation, quat_mul_wxyz, rotation_2d, segment_distance
 from glovla.sim.tasks import TaskSpec
 
 #: Placement rules, one table. Distances are gaps between footprints in the floor plane, m: the
@@ -225,5 +225,5 @@ def write_poses(bound: list[Bound], qpos: np.ndarray, poses: dict[str, tuple]) -
     for b in bound:
         x, y, yaw = poses[b.obj.name]
         origin = np.array([x, y]) - rotation_2d(yaw) @ b.offset_xy  # footprint centre at (x, y)
-        quat = (Rotation.about_z(yaw) * Rotation.from_wxyz(b.quat0)).wxyz()
+        quat = quat_mul_wxyz(Rotation.about_z(yaw).wxyz(), b.quat0)  # as stored: see quat_mul_wxyz
         qpos[b.qpos_adr:b.qpos_adr + 7] = np.r_[origin, b.z0, quat]

@@ -27,7 +27,7 @@ from glovla.challenge.appearance import apply_look, remember_appearance, sample_
 from glovla.challenge.bddl import scene_bddl
 from glovla.challenge.perturbations import SceneBuildError, SceneSpec
 from glovla.challenge.placement import PLACEMENT, Bound, place_objects, plan_objects, pose_rng, write_poses
-from glovla.geometry import Rotation, footprint_of, radial_profile, rotation_2d
+from glovla.geometry import Rotation, footprint_of, quat_mul_wxyz, radial_profile, rotation_2d
 from glovla.sim.bodies import BodyBox, body_height, body_points_xy, penetrations
 from glovla.sim.tasks import TaskSpec
 
@@ -87,7 +87,7 @@ class ChallengeScene:
             rot = rotation_2d(-yaw)
             local = (pts - center) @ rot.T
             self._bound.append(Bound(
-                obj, qa, va, float(pos[2]), (Rotation.about_z(-yaw) * Rotation.from_wxyz(quat)).wxyz(),
+                obj, qa, va, float(pos[2]), quat_mul_wxyz(Rotation.about_z(-yaw).wxyz(), quat),
                 rot @ (center - pos[:2]), radius,
                 radial_profile(local, np.zeros(2)), body_height(raw, data, body),
             ))
