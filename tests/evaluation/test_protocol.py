@@ -89,7 +89,7 @@ def test_videos_only_for_the_named_tasks(tmp_path):
     recs = evaluate(jobs, tmp_path, progress=False, videos=1, video_tasks=["butter"])
     by_task = {r["task"]: r for r in recs}
     assert (tmp_path / by_task["butter"]["video"]).is_file()
-    assert "video" not in by_task["tomato_sauce"]
+    assert by_task["tomato_sauce"]["video"] is None  # (records of schema 2 name every field)
     assert not (tmp_path / "videos" / "glovla" / "clean" / "tomato_sauce_00.gif").exists()
 
 

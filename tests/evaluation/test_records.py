@@ -70,12 +70,14 @@ def test_load_records_does_not_create_a_missing_directory(tmp_path):
 
 def test_committed_version_1_records_give_the_committed_tables(tmp_path):
     """Records written by the sweep's revision (schema 1) still load into the report unchanged."""
-    gz = RESULTS / "records/robust/challenge.jsonl.gz"
-    d = tmp_path / "challenge"
-    d.mkdir()
-    (d / "records.jsonl").write_bytes(gzip.decompress(gz.read_bytes()))
-    assert all("schema" not in json.loads(line) for line in (d / "records.jsonl").read_text().splitlines()[:50])
-    recs = load_records([d])
+    dirs = []
+    for gz in sorted((RESULTS / "records/robust").glob("*.jsonl.gz")):  # what save.sh reports on
+        d = tmp_path / gz.name.removesuffix(".jsonl.gz")
+        d.mkdir()
+        (d / "records.jsonl").write_bytes(gzip.decompress(gz.read_bytes()))
+        assert all("schema" not in json.loads(line) for line in (d / "records.jsonl").read_text().splitlines()[:50])
+        dirs.append(d)
+    recs = load_records(dirs)
     committed = json.loads((RESULTS / "robust/tables.json").read_text())
     for name, fn in (("table2", table2), ("table3", table3), ("table1", table1)):
         assert fn(recs)["rows"] == committed[name]["rows"], name
