@@ -175,3 +175,20 @@ def test_a_read_only_output_location_is_a_clear_error(tmp_path):
     r = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr[-2000:]
     assert "not writable (read-only file system" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["eval", "--method", "glovla", "--policy", "oracle", "--workers", "0"], "--workers 0: must be >= 1"),
+    (["demos", "generate", "--task", "ketchup", "--num", "2", "--image-size", "0"],
+     "--image-size 0: must be in [16, 1024]"),
+    (["demo", "--workers", "0"], "--workers 0: must be >= 1"),
+    (["challenge", "feasibility", "--workers", "0"], "--workers 0: must be >= 1"),
+    (["rollout", "--method", "glovla", "--policy", "oracle", "--task", "ketchup", "--init", "-1"],
+     "--init -1: must be >= 0"),
+    (["train", "--data", "x.hdf5", "--steps", "0"], "--steps 0: must be >= 1"),
+])
+def test_numbers_out_of_range_are_refused_before_any_directory_is_made(argv, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(argv + ([] if argv[0] == "rollout" else ["--out", str(out)])) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()

@@ -742,6 +742,26 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
+#: Numeric arguments, wherever a command has them: the range a value must lie in (None: open).
+NUMERIC_RANGES = {
+    "workers": (1, None), "episodes": (1, None), "runs": (1, None), "num": (1, None), "demos": (1, None),
+    "steps": (1, None), "train_steps": (1, None), "first_run": (0, None), "init": (0, None),
+    "videos": (0, None), "threads": (0, None), "frames": (1, None), "samples": (1, None), "fps": (1, None),
+    "image_size": (16, 1024), "tol": (0, None), "eta": (0, None),
+}
+
+
+def check_numbers(args) -> None:
+    """Every numeric argument in its range (:data:`NUMERIC_RANGES`), before any work or directory."""
+    for name, (lo, hi) in NUMERIC_RANGES.items():
+        value = getattr(args, name, None)
+        if value is None or isinstance(value, list) or isinstance(value, bool):
+            continue
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            want = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+            raise ValueError(f"--{name.replace('_', '-')} {value}: must be {want}")
+
+
 def check_outputs(args) -> None:
     """Every output path of a command, checked before any work: one place, one message style.
 
@@ -773,6 +793,7 @@ def check_outputs(args) -> None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        check_numbers(args)
         check_outputs(args)
         return int(args.fn(args) or 0)
     except KeyboardInterrupt:
