@@ -231,17 +231,41 @@ def cmd_augment_preview(args) -> int:
 
 
 def _image_size_for(method: str, spec: str, given: int | None) -> int:
-    """--image-size, or the image size our small-VLA checkpoints were trained at, or the simulator's."""
+    """--image-size; else the image size our small-VLA checkpoints were trained at; else the one an
+    openpi server announces in its metadata (asked once, briefly; unreachable: not asked); else
+    the simulator's default."""
     if given:
         return given
     from glovla.policies.factory import parse_spec, scheme_of
 
-    for s in parse_spec(method, spec).values():
+    specs = list(parse_spec(method, spec).values())
+    for s in specs:
         if scheme_of(s) == "ckpt":
             from glovla.policies.vla.checkpoint import read_config
 
             return int(read_config(s.split(":", 1)[1])["model"]["image_size"])
+    for s in specs:
+        if scheme_of(s) == "openpi":
+            size = _announced_image_size(s)
+            if size:
+                return size
     return K.SIM_IMAGE_SIZE
+
+
+def _announced_image_size(spec: str) -> int | None:
+    """The ``image_size`` in an openpi server's metadata, or None (none announced, or unreachable:
+    the evaluation then reports the connection errors per episode)."""
+    from glovla.policies.clients import PolicyConnectionError
+    from glovla.policies.clients.openpi import OpenPIClientPolicy
+    from glovla.policies.factory import _host_port
+
+    host, port = _host_port(spec.split("?", 1)[0], 8000)
+    try:
+        with OpenPIClientPolicy(host, port, connect_timeout_s=3.0, retries=0) as probe:
+            size = probe.metadata.get("image_size")
+    except (PolicyConnectionError, ValueError):
+        return None
+    return size if isinstance(size, int) and not isinstance(size, bool) and 16 <= size <= 1024 else None
 
 
 def _overrides(cls, flag: str, items) -> dict:

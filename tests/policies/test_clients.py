@@ -588,9 +588,34 @@ def test_server_serves_a_small_vla_checkpoint_to_our_openpi_client(tmp_path):
     save_checkpoint(tmp_path / "ck", model, norm, {"instructions": []})
     local = make_served_policy(f"vla:{tmp_path / 'ck'}")
     obs = _obs(h=64, w=64)
-    expected = local.infer(from_openpi_obs(to_openpi_obs(obs)))["actions"]  # what the server sees
+    # what the server sees: images at the checkpoint's 32 px, which the server announces
+    expected = local.infer(from_openpi_obs(to_openpi_obs(obs, 32)))["actions"]
     with _served(local) as server, OpenPIClientPolicy("127.0.0.1", server.port, expect_horizon=4) as client:
         assert client.metadata["policy"] == "glovla-small-vla"
         reply = client.infer(obs)
     assert reply["actions"].shape == (4, 7)
     np.testing.assert_allclose(reply["actions"], expected, rtol=1e-6, atol=1e-7)
+
+
+def test_the_image_size_a_server_announces_is_the_one_rendered_and_sent():
+    """Our server announces its checkpoint's image size; eval/rollout render at it and the client
+    sends it (unless told otherwise), instead of 128 px rendered and 224 px sent."""
+    from glovla.cli import _image_size_for
+
+    policy = _Recording()
+    with _served(policy, metadata={"image_size": 48}) as server:
+        spec = f"openpi://127.0.0.1:{server.port}"
+        assert _image_size_for("fullvla", spec, None) == 48
+        assert _image_size_for("fullvla", spec, 96) == 96  # --image-size wins
+        obs = {"image": np.zeros((48, 48, 3), np.uint8), "wrist_image": np.zeros((48, 48, 3), np.uint8),
+               "state": np.zeros(8), "prompt": "p"}
+        with OpenPIClientPolicy("127.0.0.1", server.port) as client:
+            client.infer(obs)
+            assert client.image_size == 48
+        with OpenPIClientPolicy("127.0.0.1", server.port, image_size=224) as client:
+            client.infer(obs)
+    sizes = [o["image"].shape[0] for o in policy.seen]
+    assert sizes == [48, 224]
+    with _served(_Recording()) as server:  # announces nothing: the simulator's default, openpi's 224
+        assert _image_size_for("fullvla", f"openpi://127.0.0.1:{server.port}", None) == 128
+    assert _image_size_for("fullvla", "openpi://127.0.0.1:9", None) == 128  # nobody listens: not fatal here

@@ -128,7 +128,9 @@ class OpenPIClientPolicy(BasePolicy):
             would answer the wrong request) and the request retried on a new one.
         retries: extra attempts after a failed connect/send/receive (0 = one attempt).
         backoff_s: sleep before retry k is ``backoff_s * 2**k`` (capped at 10 s).
-        image_size: side S of the square images sent, px (openpi's LIBERO example: 224).
+        image_size: side S of the square images sent, px. ``None``: the size the server announces
+            in its metadata (``image_size``, as ``glovla serve`` does), else 224 (openpi's LIBERO
+            example).
         expect_horizon: if set, the chunk length H the server must return (and announce in its
             metadata under ``action_horizon`` or ``horizon``, when it announces one).
         api_key: sent as ``Authorization: Api-Key <key>`` like openpi-client does; None sends none.
@@ -139,12 +141,12 @@ class OpenPIClientPolicy(BasePolicy):
 
     def __init__(self, host: str = "127.0.0.1", port: int | None = 8000, connect_timeout_s: float = 10.0,
                  request_timeout_s: float = 30.0, retries: int = 3, backoff_s: float = 0.5,
-                 image_size: int = K.OPENPI_IMAGE_SIZE, expect_horizon: int | None = None, api_key: str | None = None):
+                 image_size: int | None = None, expect_horizon: int | None = None, api_key: str | None = None):
         check_retry_args(retries, backoff_s)
         if not connect_timeout_s > 0 or not request_timeout_s > 0:
             raise ValueError(f"timeouts must be > 0 s, got connect {connect_timeout_s!r}, "
                              f"request {request_timeout_s!r}")
-        if int(image_size) != image_size or image_size < 1:
+        if image_size is not None and (int(image_size) != image_size or image_size < 1):
             raise ValueError(f"image_size must be a positive integer (px), got {image_size!r}")
         if expect_horizon is not None and (int(expect_horizon) != expect_horizon or expect_horizon < 1):
             raise ValueError(f"expect_horizon must be None or an integer >= 1, got {expect_horizon!r}")
@@ -155,12 +157,22 @@ class OpenPIClientPolicy(BasePolicy):
         self.request_timeout_s = float(request_timeout_s)
         self.retries = int(retries)
         self.backoff_s = float(backoff_s)
-        self.image_size = int(image_size)
+        self._image_size = None if image_size is None else int(image_size)
         self.expect_horizon = expect_horizon
         self.api_key = api_key
         self._ws = None
         self._metadata: dict | None = None
         self._who = f"openpi server at {self.uri}"
+
+    @property
+    def image_size(self) -> int:
+        """Side of the images sent, px: as given, else the server's ``image_size``, else 224."""
+        if self._image_size is not None:
+            return self._image_size
+        announced = (self._metadata or {}).get("image_size")
+        if isinstance(announced, int) and not isinstance(announced, bool) and announced > 0:
+            return announced
+        return K.OPENPI_IMAGE_SIZE
 
     # -- connection -------------------------------------------------------------------------
     @property
@@ -239,6 +251,8 @@ class OpenPIClientPolicy(BasePolicy):
         """Send ``obs`` (our keys) and return ``{"actions": (H, 7), "server_timing": ..., ...}``."""
         from glovla.policies import msgpack_numpy
 
+        if self._image_size is None and self._metadata is None:
+            self.connect()  # the server may announce the image size it wants
         payload = msgpack_numpy.packb(to_openpi_obs(obs, self.image_size))
 
         def roundtrip(ws):
