@@ -63,3 +63,24 @@ def test_bad_input_is_refused():
             ChunkBroker(_Counting(), n)
     with pytest.raises(ValueError, match="non-finite|finite"):
         ChunkBroker(_Counting(bad=True), 4, who="place policy").next({}, "x")
+
+
+def test_both_controllers_implement_the_controller_protocol():
+    from glovla.control import HybridPolicy, TransportConfig
+    from glovla.control.base import Controller
+    from glovla.control.fullvla import FullVLAController
+    from glovla.evaluation.episode import CONTROLLERS, build_controller
+    from glovla.sim import get_task
+
+    p = _Counting()
+    obs = {"object_center": [0.0, 0.0, 0.0], "basket_center": [0.3, 0.0, 0.0], "eef_pos": [0.0, 0.0, 0.3]}
+    for c in (HybridPolicy(p, p, TransportConfig(), "pick", "place"), FullVLAController(p, "do it")):
+        c.reset(obs)
+        assert isinstance(c, Controller)
+    assert sorted(CONTROLLERS) == ["fullvla", "glovla"]
+    assert isinstance(build_controller("fullvla", get_task("ketchup"), {"full": p}, TransportConfig()),
+                      FullVLAController)
+    with pytest.raises(ValueError, match="needs policies"):
+        build_controller("glovla", get_task("ketchup"), {"grasp": p}, TransportConfig())
+    with pytest.raises(ValueError, match="unknown method"):
+        build_controller("other", get_task("ketchup"), {}, TransportConfig())

@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from glovla import constants as K
 from glovla.constants import METHODS
+from glovla.control.base import Controller
 from glovla.control.fullvla import FullVLAController
 from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
@@ -52,18 +54,33 @@ class EpisodeConfig:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
 
 
-def build_controller(method: str, task, policies: dict[str, Policy], transport: TransportConfig):
+def _hybrid(task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
+    return HybridPolicy(policies["grasp"], policies["place"], transport, task.grasp_instruction,
+                        task.place_instruction)
+
+
+def _full(task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
+    return FullVLAController(policies["full"], task.instruction, n_act=transport.n_act)
+
+
+#: Method -> (the policies it needs, its controller's builder). A new method is one entry here.
+CONTROLLERS: dict[str, tuple[tuple[str, ...], Callable[..., Controller]]] = {
+    K.GLOVLA: (("grasp", "place"), _hybrid),
+    K.FULLVLA: (("full",), _full),
+}
+
+
+def build_controller(method: str, task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
     """The stepping controller for ``method``; ``policies`` holds ``grasp`` and ``place`` (glovla)
     or ``full`` (fullvla)."""
     task = get_task(task)
-    need = ("grasp", "place") if method == K.GLOVLA else ("full",)
+    if method not in CONTROLLERS:
+        raise ValueError(f"unknown method {method!r}; valid: {sorted(CONTROLLERS)}")
+    need, build = CONTROLLERS[method]
     missing = [k for k in need if k not in policies]
     if missing:
         raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
-    if method == K.GLOVLA:
-        return HybridPolicy(policies["grasp"], policies["place"], transport,
-                            task.grasp_instruction, task.place_instruction)
-    return FullVLAController(policies["full"], task.instruction, n_act=transport.n_act)
+    return build(task, policies, transport)
 
 
 def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
@@ -111,7 +128,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         record.error = f"{type(exc).__name__}: {exc}"
         record.traceback = traceback.format_exc(limit=8)
     record.steps = int(sim.t) if sim.built else 0
-    if ctrl is not None and hasattr(ctrl, "steps_per_mode"):
+    if ctrl is not None and hasattr(ctrl, "steps_per_mode"):  # not if the episode failed before reset
         record.steps_per_mode = dict(ctrl.steps_per_mode)
         record.mode_timeline = [list(x) for x in ctrl.mode_timeline]
         record.handoffs = [dict(h) for h in ctrl.handoffs]
