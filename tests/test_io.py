@@ -108,3 +108,20 @@ def test_eval_into_a_directory_another_eval_is_writing_stops_before_running(tmp_
     assert rc == 2
     assert "being written by another glovla process" in capsys.readouterr().err
     assert RecordStore(tmp_path / "ev").load() == []
+
+
+def test_output_dir_removes_only_what_it_made_and_only_on_failure(tmp_path):
+    from glovla.io import output_dir
+
+    with pytest.raises(RuntimeError):
+        with output_dir(tmp_path / "a" / "b"):
+            raise RuntimeError("job failed")
+    assert not (tmp_path / "a").exists()
+    with pytest.raises(RuntimeError):
+        with output_dir(tmp_path / "k") as d:
+            (d / "partial.txt").write_text("kept")  # a partial result is not debris
+            raise RuntimeError("job failed")
+    assert (tmp_path / "k" / "partial.txt").is_file()
+    with output_dir(tmp_path / "ok") as d:
+        pass
+    assert d.is_dir()

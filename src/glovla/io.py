@@ -124,3 +124,25 @@ class JsonlStore:
             yield
         finally:
             os.close(fd)  # closing releases the lock
+
+
+@contextlib.contextmanager
+def output_dir(path: str | os.PathLike) -> Iterator[Path]:
+    """Create ``path`` (and missing parents) for a job's outputs; if the job fails, remove the
+    directories this call created, when they are still empty (no debris from a failed run)."""
+    path = Path(path)
+    created = []
+    p = path.absolute()
+    while not p.exists():
+        created.append(p)
+        p = p.parent
+    path.mkdir(parents=True, exist_ok=True)
+    try:
+        yield path
+    except BaseException:
+        for d in created:  # deepest first
+            try:
+                d.rmdir()
+            except OSError:  # not empty (a partial result worth keeping) or gone
+                break
+        raise

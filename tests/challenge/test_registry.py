@@ -103,3 +103,13 @@ def test_lookup_and_selection():
 def test_short_names_for_captions():
     s = get_scene("hard-06")
     assert " ".join(p.short for p in s.perturbations) == "C5 D4 I4b V4 O3"
+
+
+def test_a_scene_file_that_is_not_utf8_is_a_clear_error(tmp_path):
+    from glovla.challenge import SceneSpecError
+    from glovla.challenge.registry import load_scene_file
+
+    bad = tmp_path / "latin.json"
+    bad.write_bytes('{"id": "latin", "description": "caf\xe9"}'.encode("latin-1"))
+    with pytest.raises(SceneSpecError, match="not UTF-8 text"):
+        load_scene_file(bad)

@@ -320,3 +320,22 @@ def test_truncated_or_corrupt_checkpoint_files_name_the_file(dataset, tmp_path):
         with pytest.raises(ValueError, match=match) as exc:
             train([dataset], bad, TrainConfig(steps=2, batch_size=4, horizon=4, ckpt_every=1), progress=False)
         assert name in str(exc.value)
+
+
+def test_an_out_of_range_action_is_named_by_file_demo_and_step(tmp_path, capsys):
+    from glovla.cli import main
+    from glovla.expert.recording import DemoFileError
+
+    rng = np.random.default_rng(1)
+    demo = _demo(12, rng, 6)
+    demo["actions"][7, 2] = 1.8  # beyond LIBERO's [-1, 1]
+    path = tmp_path / "bad.hdf5"
+    meta = {"init_index": 0, "seed": 0, "success": True}
+    write_demos(path, {"task": "alphabet_soup", "instruction": "pick"}, [(meta, demo)])
+    with pytest.raises(DemoFileError, match=r"demo_0/actions: step 7, dimension 2: 1.8 is outside \[-1, 1\]"):
+        load_episodes([path])  # what train reads
+    for argv in (["demos", "replay", str(path)], ["extract", "--demos", str(path), "--out", str(tmp_path / "c")],
+                 ["train", "--data", str(path), "--out", str(tmp_path / "t" / "ck"), "--steps", "2"]):
+        assert main(argv) == 2
+        assert "step 7, dimension 2" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists() and not (tmp_path / "t").exists()  # no debris of failed runs

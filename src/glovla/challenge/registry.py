@@ -40,6 +40,8 @@ def load_scene_file(path) -> SceneSpec:
         d = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as e:
         raise SceneSpecError(f"{path}: not valid JSON ({e})") from None
+    except UnicodeDecodeError as e:
+        raise SceneSpecError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start}); save it as UTF-8") from None
     spec = parse_scene(d, source=str(path.name))
     if path.stem != spec.id:
         raise SceneSpecError(f"{path.name}: file name must be the scene id ({spec.id}.json)")

@@ -131,6 +131,20 @@ def _fail(path, demo, key, msg) -> DemoFileError:
     return DemoFileError(f"{where}: {msg}")
 
 
+def check_action_range(path, demo: str, actions: np.ndarray, tol: float = 1e-6) -> None:
+    """Raise :class:`DemoFileError` naming file, demo, step and dimension for an action that is not
+    a (T, 7) array in LIBERO's [-1, 1] (such a demo cannot be replayed, and a policy trained on it
+    would learn commands the simulator refuses)."""
+    a = np.asarray(actions)
+    if a.ndim != 2 or a.shape[1] != 7:
+        raise _fail(path, demo, "actions", f"shape {a.shape}; expected (T, 7)")
+    bad = np.argwhere(np.abs(a) > 1.0 + tol)
+    if len(bad):
+        t, d = (int(x) for x in bad[0])
+        raise _fail(path, demo, "actions", f"step {t}, dimension {d}: {float(a[t, d]):.4g} is outside [-1, 1] "
+                                          f"({len(bad)} values out of range)")
+
+
 def open_demos(path: str | Path) -> h5py.File:
     """Open a demo file read-only, with a clear error for a missing, truncated or foreign file."""
     path = Path(path)
@@ -177,6 +191,7 @@ def read_demo(f: h5py.File, name: str, keys: tuple[str, ...] = ()) -> dict[str, 
     for k, v in full.items():
         if v.dtype.kind == "f" and not np.all(np.isfinite(v)):
             raise _fail(path, name, k, "non-finite values")
+    check_action_range(path, name, full["actions"])
     out = {k.split("/")[-1]: v for k, v in full.items()}
     if out["actions"].ndim != 2 or out["actions"].shape[1] != 7:
         raise _fail(path, name, "actions", f"shape {out['actions'].shape}, expected (T, 7)")

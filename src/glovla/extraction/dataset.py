@@ -25,9 +25,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from glovla.expert.recording import DemoFileError, demo_names, open_demos
+from glovla.expert.recording import DemoFileError, check_action_range, demo_names, open_demos
 from glovla.extraction.rules import ExtractionConfig, extract_clip_indices
-from glovla.io import atomic_path, write_json_atomic
+from glovla.io import atomic_path, output_dir, write_json_atomic
 from glovla.sim.tasks import TASKS, TaskSpec, get_task
 
 PHASES = ("grasp", "place")
@@ -78,8 +78,7 @@ def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str,
         if key not in g:
             raise DemoFileError(f"{path}: {name}/{key}: missing key")
     actions = _finite(path, name, "actions", np.asarray(g["actions"][()], dtype=np.float64))
-    if actions.ndim != 2 or actions.shape[1] != 7:
-        raise DemoFileError(f"{path}: {name}/actions: shape {actions.shape}, expected (T, 7)")
+    check_action_range(path, name, actions)
     T = len(actions)
     obs = g["obs"] if "obs" in g else {}
 
@@ -159,8 +158,6 @@ def _stats(lengths: list[int]) -> dict:
 
 def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=None, progress: bool = True) -> dict:
     """Extract grasp and place clips from ``demo_files`` into ``out_dir``; returns the manifest."""
-    from tqdm import tqdm
-
     config = config or ExtractionConfig()
     demo_files = list(demo_files)
     n_demos = 0
@@ -169,8 +166,13 @@ def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=Non
             n_demos += len(demo_names(f))
     if n_demos == 0:
         raise DemoFileError(f"no demos in {[str(p) for p in demo_files]} (nothing to extract)")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with output_dir(out_dir) as out:  # a failed extraction leaves no empty directory behind
+        return _extract_into(demo_files, out, config, sim, progress)
+
+
+def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, progress: bool) -> dict:
+    from tqdm import tqdm
+
     rows: list[dict] = []
     outputs = {ph: out_dir / f"{ph}_clips.hdf5" for ph in PHASES}
     with (atomic_path(outputs["grasp"], suffix=".hdf5.tmp") as tmp_g,

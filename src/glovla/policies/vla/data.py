@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glovla.expert.recording import DemoFileError, demo_names, open_demos
+from glovla.expert.recording import DemoFileError, check_action_range, demo_names, open_demos
 
 OBS_KEYS = ("agentview_rgb", "eye_in_hand_rgb", "ee_pos", "ee_ori", "gripper_states")
 
@@ -93,6 +93,7 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
                 state = np.concatenate([g["obs/ee_pos"][()], g["obs/ee_ori"][()], g["obs/gripper_states"][()]], 1)
                 arrays = {"image": img, "wrist": g["obs/eye_in_hand_rgb"][()], "state": state,
                           "actions": g["actions"][()]}
+                check_action_range(path, name, arrays["actions"])
                 for k, v in arrays.items():
                     if len(v) != T:
                         raise DemoFileError(f"{path}: {name}/{k}: length {len(v)} differs from actions ({T})")

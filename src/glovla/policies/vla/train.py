@@ -171,11 +171,11 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     t_load = time.perf_counter()
     held_out = sorted({int(i) for i in hold_out_inits})
-    ep = load_episodes(data_paths, hold_out_inits=held_out)
+    ep = load_episodes(data_paths, hold_out_inits=held_out)  # validated before the output exists
     extraction = extraction_of(data_paths)  # the clips' radii, for Eq. 12 at evaluation time
+    out.mkdir(parents=True, exist_ok=True)
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
                        image_norm=cfg.image_norm, cameras=tuple(cfg.cameras))
