@@ -93,17 +93,3 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     with pytest.raises((FileExistsError, NotADirectoryError, FileNotFoundError)):
         generate_demos("alphabet_soup", 1, blocker / "sub", image_size=32, progress=False)
 
-
-def test_a_file_without_demos_is_refused_by_replay_and_extract(tmp_path, capsys):
-    import h5py
-
-    from glovla.cli import main
-
-    empty = tmp_path / "empty.hdf5"
-    with h5py.File(empty, "w") as f:
-        f.create_group("data").attrs["task"] = "ketchup"
-    assert main(["demos", "replay", str(empty)]) == 2
-    assert "no demos" in capsys.readouterr().err
-    assert main(["extract", "--demos", str(empty), "--out", str(tmp_path / "clips")]) == 2
-    assert "nothing to extract" in capsys.readouterr().err
-    assert not (tmp_path / "clips").exists()

@@ -203,6 +203,9 @@ def info(path: str | Path) -> dict:
     with open_demos(path) as f:
         data = f["data"]
         names = demo_names(f)
+        for n in names:
+            if "actions" not in data[n]:
+                raise _fail(path, n, "actions", "missing key")
         lengths = [int(data[n]["actions"].shape[0]) for n in names]
         obs_keys = sorted(data[names[0]]["obs"].keys()) if names and "obs" in data[names[0]] else []
         img = data[names[0]]["obs"]["agentview_rgb"].shape[1:3] if "agentview_rgb" in obs_keys else None
@@ -220,7 +223,7 @@ def info(path: str | Path) -> dict:
             "image_size": list(map(int, img)) if img is not None else None,
             "obs_keys": obs_keys,
             "has_centers": "object_center" in obs_keys and "basket_center" in obs_keys,
-            # the scripted expert's settings (files from glovla >= 2026-12-13; None otherwise)
+            # the scripted expert's settings (None in files written before they were recorded)
             "expert_config": (json.loads(data.attrs["expert_config"]) if "expert_config" in data.attrs else None),
         }
 
