@@ -192,3 +192,10 @@ def test_numbers_out_of_range_are_refused_before_any_directory_is_made(argv, mes
     assert main(argv + ([] if argv[0] == "rollout" else ["--out", str(out)])) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_main_job_with_an_unknown_scene_or_task_leaves_nothing(tmp_path, capsys):
+    for flag in (["--scenes", "nosuch"], ["--tasks", "nosuch"]):
+        assert main(["demo", *flag, "--out", str(tmp_path / "d")]) == 2
+        assert "nosuch" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()

@@ -148,9 +148,9 @@ def run(cfg: MainJobConfig) -> int:
 
     t0 = time.perf_counter()
     out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    tasks = [get_task(t) for t in cfg.tasks]
+    tasks = [get_task(t) for t in cfg.tasks]  # names checked before the output directory exists
     scenes = [None if is_clean(s) else get_scene(s).id for s in cfg.scenes]
+    out.mkdir(parents=True, exist_ok=True)
     if cfg.from_scratch:
         ckpt = make_policies_from_scratch(cfg, out)
     else:
