@@ -158,7 +158,10 @@ def _unshare_ro_available() -> bool:
 
     if shutil.which("unshare") is None:
         return False
-    r = subprocess.run(["unshare", "-m", "true"], capture_output=True)
+    # the whole recipe the test needs: a private mount namespace, a tmpfs, remounted read-only
+    probe = ("d=$(mktemp -d); mount -t tmpfs -o size=1m tmpfs $d && mount -o remount,ro $d && umount $d; "
+             "rc=$?; rmdir $d; exit $rc")
+    r = subprocess.run(["unshare", "-m", "sh", "-c", probe], capture_output=True)
     return r.returncode == 0
 
 

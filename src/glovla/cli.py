@@ -27,6 +27,7 @@ from pathlib import Path
 
 from glovla import constants as K
 from glovla.constants import GLOVLA, METHODS
+from glovla.io import missing_dirs
 from glovla.policies.factory import spec_help
 from glovla.sim.scene import is_clean
 
@@ -759,13 +760,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _nearest_existing(path: Path) -> Path:
-    p = path.absolute()
-    while not p.exists() and p != p.parent:
-        p = p.parent
-    return p
-
-
 #: Numeric arguments, wherever a command has them: the range a value must lie in (None: open).
 NUMERIC_RANGES = {
     "workers": (1, None), "episodes": (1, None), "runs": (1, None), "num": (1, None), "demos": (1, None),
@@ -806,7 +800,7 @@ def check_outputs(args) -> None:
                 raise ValueError(f"{flag} {value}: is a directory (give a file name)")
             if not path.absolute().parent.is_dir():
                 raise ValueError(f"{flag} {value}: directory {path.absolute().parent} does not exist")
-        base = _nearest_existing(path if kind == "dir" else path.absolute().parent)
+        base = missing_dirs(path if kind == "dir" else path.absolute().parent)[1]
         if not base.is_dir():
             raise ValueError(f"{flag} {value}: {base} is not a directory")
         if not os.access(base, os.W_OK):

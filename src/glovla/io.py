@@ -126,16 +126,21 @@ class JsonlStore:
             os.close(fd)  # closing releases the lock
 
 
+def missing_dirs(path: str | os.PathLike) -> tuple[list[Path], Path]:
+    """The directories a ``mkdir -p path`` would create (deepest first), and the nearest existing one."""
+    created, p = [], Path(path).absolute()
+    while not p.exists() and p != p.parent:
+        created.append(p)
+        p = p.parent
+    return created, p
+
+
 @contextlib.contextmanager
 def output_dir(path: str | os.PathLike) -> Iterator[Path]:
     """Create ``path`` (and missing parents) for a job's outputs; if the job fails, remove the
     directories this call created, when they are still empty (no debris from a failed run)."""
     path = Path(path)
-    created = []
-    p = path.absolute()
-    while not p.exists():
-        created.append(p)
-        p = p.parent
+    created, _ = missing_dirs(path)
     path.mkdir(parents=True, exist_ok=True)
     try:
         yield path

@@ -63,36 +63,33 @@ SUITES: Mapping[str, Callable[[object], SceneBuilder]] = MappingProxyType({
 })
 
 
-def resolve(scene) -> SceneBuilder | None:
-    """The builder for ``scene``, or ``None`` for the clean task; unknown ids raise ``KeyError``.
+def _find(scene) -> tuple[str, SceneBuilder]:
+    """``(suite name, builder)`` of a (non-clean) scene id or spec; unknown ones raise ``KeyError``.
 
     With several suites, the first that knows the id wins; the error of the last is raised (for
     one suite: its list of valid ids).
     """
-    if is_clean(scene):
-        return None
-    if isinstance(scene, SceneBuilder):
-        return scene
     err: KeyError | None = None
-    for resolver in SUITES.values():
+    for name, resolver in SUITES.items():
         try:
-            return resolver(scene)
+            return name, resolver(scene)
         except KeyError as e:
             err = e
     raise err if err is not None else KeyError(f"unknown scene {scene!r}")
 
 
+def resolve(scene) -> SceneBuilder | None:
+    """The builder for ``scene``, or ``None`` for the clean task; unknown ids raise ``KeyError``."""
+    if is_clean(scene):
+        return None
+    if isinstance(scene, SceneBuilder):
+        return scene
+    return _find(scene)[1]
+
+
 def suite_of(scene) -> str:
     """The suite ``scene`` belongs to: ``libero_object`` for the clean task, else its :data:`SUITES` name."""
-    if is_clean(scene):
-        return "libero_object"
-    for name, resolver in SUITES.items():
-        try:
-            resolver(scene)
-        except KeyError:
-            continue
-        return name
-    raise KeyError(f"unknown scene {scene!r}: no suite in {sorted(SUITES)} has it")
+    return "libero_object" if is_clean(scene) else _find(scene)[0]
 
 
 def simulator(config: SimConfig | None = None) -> LiberoSim:

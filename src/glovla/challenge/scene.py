@@ -164,7 +164,8 @@ class ChallengeScene:
         data = inner.sim.data
         raw = inner.sim.model._model
         added = {o.name for o in self.added}
-        boxes = {n: b for n, b in sim.body_boxes().items() if n not in added}
+        all_boxes = sim.body_boxes()
+        boxes = {n: b for n, b in all_boxes.items() if n not in added}
         fps = {n: footprint_of(body_points_xy(raw, data, b.geoms)) for n, b in boxes.items()}
         eef = np.asarray(data.site_xpos[inner.robots[0].eef_site_id])
         lo, hi = sim.object_bounds()
@@ -172,7 +173,6 @@ class ChallengeScene:
         nq = inner.sim.model.nq
         self.write_poses(full[1:1 + nq], poses)  # a view: writes into ``full``
         env.set_init_state(full)
-        all_boxes = sim.body_boxes()
         bad = penetrations(raw, data, {n: all_boxes[n].geoms for n in sorted(added)})
         if bad:
             a, b, dist = min(bad, key=lambda x: x[2])

@@ -91,8 +91,8 @@ class HybridPolicy:
             if not (isinstance(s, str) and s.strip()):
                 raise ValueError(f"{name} must be a non-empty string, got {s!r}")
         self.config = config
-        self._policies = {Mode.GRASP: grasp_policy, Mode.PLACE: place_policy}
-        self._brokers = {m: ChunkBroker(p, config.n_act, who=f"{m.value} policy") for m, p in self._policies.items()}
+        self._brokers = {m: ChunkBroker(p, config.n_act, who=f"{m.value} policy")
+                         for m, p in ((Mode.GRASP, grasp_policy), (Mode.PLACE, place_policy))}
         self._instructions = {Mode.GRASP: grasp_instruction, Mode.PLACE: place_instruction}
         self._budgets = {Mode.APP: config.N_app, Mode.GRASP: config.N_grasp,
                          Mode.TRANS: config.N_trans, Mode.PLACE: config.N_place}

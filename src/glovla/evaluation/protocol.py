@@ -183,8 +183,10 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
         if videos and int(j["init_index"]) < videos and (video_tasks is None or j["task"] in video_tasks):
             j["video"], j["out_dir"] = video_path(j), str(Path(out_dir))
 
+    suites = {s: suite_of(s) for s in {j["scene"] for j in jobs}}  # once per scene, not per job
+
     def key(j):
-        return (suite_of(j["scene"]), j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
+        return (suites[j["scene"]], j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
     def finished(j):  # recorded without error, with the same seed, image size and resolved transport config
         r = done.get(key(j))

@@ -59,6 +59,10 @@ class Scheme:
     def matches(self, spec: str) -> bool:
         return spec.startswith(self.prefixes) if self.prefixes else spec == self.name
 
+    def argument(self, spec: str) -> str:
+        """``spec`` after its prefix (``ckpt:a/b`` -> ``a/b``; a bare word -> ``""``)."""
+        return next((spec[len(p):] for p in self.prefixes if spec.startswith(p)), "")
+
 
 def _ckpt(arg, sim, role, seed):
     from glovla.policies.vla.policy import SmallVLAPolicy
@@ -157,7 +161,6 @@ REGISTRY: tuple[Scheme, ...] = (
     Scheme("expert", (), "expert", "the privileged scripted expert as the full policy (FullVLA only)",
            ("full",), True, _expert),
 )
-_BY_NAME = {s.name: s for s in REGISTRY}
 
 #: Spec forms, for error messages and ``--help``.
 SCHEMES = tuple(f for s in REGISTRY for f in s.forms)
@@ -181,8 +184,8 @@ def scheme(spec: str) -> Scheme:
     s = spec.strip()
     for sch in REGISTRY:
         if sch.matches(s):
-            prefix = next((p for p in sch.prefixes if s.startswith(p)), "")
-            if sch.prefixes and not s[len(prefix):]:
+            if sch.prefixes and not sch.argument(s):
+                prefix = next(p for p in sch.prefixes if s.startswith(p))
                 raise ValueError(f"policy spec {spec!r} is missing its argument after {prefix!r}")
             return sch
     raise ValueError(f"unknown policy spec {spec!r}; valid: {', '.join(SCHEMES)}")
@@ -208,9 +211,7 @@ def _build(spec: str, sim, phase: str, seed: int) -> Policy:
     if phase not in sch.roles:
         need = "GloVLA's grasp/place policies" if sch.roles == ("grasp", "place") else "FullVLA"
         raise ValueError(f"policy spec {spec!r} is only for {need}, not the {phase} policy")
-    s = spec.strip()
-    prefix = next((p for p in sch.prefixes if s.startswith(p)), "")
-    return sch.build(s[len(prefix):], sim, phase, seed)
+    return sch.build(sch.argument(spec.strip()), sim, phase, seed)
 
 
 def _one(spec: str, sim, phase: str, seed: int, cache: dict | None) -> Policy:
