@@ -1,13 +1,17 @@
-"""Cost of one camera frame: robosuite's 640 x 480 offscreen buffer vs an S x S one, measured side
-by side (interleaved blocks), plus what the renderer has to draw.
+"""Cost of one camera frame under each rendering profile, measured side by side in one run.
 
-    python benchmarks/render_cost.py [--image-size 64] [--task alphabet_soup] [--frames 60]
+    python benchmarks/render_cost.py [--image-size 64] [--task alphabet_soup] [--scene clean]
+                                     [--steps 60] [--every 3]
 
-Prints ms per frame for both buffers, their ratio, whether the pixels are identical, and the
-triangles of the visible meshes (the software renderer transforms every one of them per frame,
-whatever the image size). Measured here (2 cores, 64 px, alphabet soup): 80.4 vs 80.3 ms, identical
-pixels, 308,617 triangles - the buffer size does not matter, the meshes do. Nothing here asserts
-on time.
+One simulator per profile (``reference`` = robosuite's own renderer, ``faithful``, ``fast``; see
+``glovla.sim.render``), all driven by the same random arm motion; every ``--every`` steps each
+renders both cameras, timed per frame and interleaved so load changes hit all profiles alike.
+Prints ms per frame (median over frames) for each profile and camera, the ratio to
+``reference``, a physics-only step for scale, how many geoms culling dropped, and how far each
+profile's pixels are from the reference's (``faithful`` must be 0). Nothing here asserts on time.
+
+An earlier finding this rests on: the buffer size does not matter (robosuite's 640 x 480 buffer
+and a 64 x 64 one cost the same per frame, identical pixels); the ~300 k mesh triangles do.
 """
 
 from __future__ import annotations
@@ -17,44 +21,68 @@ import time
 
 import numpy as np
 
+PROFILES = ("reference", "faithful", "fast")
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--image-size", type=int, default=64)
     ap.add_argument("--task", default="alphabet_soup")
-    ap.add_argument("--frames", type=int, default=60, help="frames per buffer size")
-    ap.add_argument("--block", type=int, default=10)
+    ap.add_argument("--scene", default="clean", help="scene id, e.g. hard-03")
+    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--every", type=int, default=3, help="render every N steps")
     args = ap.parse_args()
 
-    import mujoco
-
-    from glovla.sim import LiberoSim, SimConfig
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
 
     s = args.image_size
-    sim = LiberoSim(SimConfig(image_size=s))
-    sim.reset(args.task, 0)
-    ctx = sim.raw_env.env.sim._render_context_offscreen
-    model = sim.raw_env.env.sim.model._model
-    cams = (sim.config.agentview_camera, sim.config.wrist_camera)
-    times = {"640x480": [], f"{s}x{s}": []}
-    frames = {}
-    for _ in range(max(1, args.frames // args.block)):
-        for label, size in (("640x480", (640, 480)), (f"{s}x{s}", (s, s))):
-            ctx.update_offscreen_size(*size)
+    sims = {p: simulator(SimConfig(image_size=s, render_profile=p)) for p in PROFILES}
+    for sim in sims.values():
+        sim.reset(args.task, 0, scene=args.scene)
+    ref = sims["reference"]
+    cams = (ref.config.agentview_camera, ref.config.wrist_camera)
+    ms = {(p, c): [] for p in PROFILES for c in cams}
+    diff = {p: 0 for p in PROFILES}
+    changed = {p: [] for p in PROFILES}
+    step_ms = []
+    rng = np.random.default_rng(0)
+    for i in range(args.steps):
+        a = np.r_[0.8 * rng.uniform(-1, 1, 6), [1.0 if i > args.steps // 2 else -1.0]]
+        for sim in sims.values():
             t = time.perf_counter()
-            for i in range(args.block):
-                frames[label] = sim.render(cams[i % 2])
-            times[label].append((time.perf_counter() - t) / args.block)
-    visible = [bool(ctx.vopt.geomgroup[g]) for g in range(6)]
-    faces = sum(int(model.mesh_facenum[model.geom_dataid[i]]) for i in range(model.ngeom)
-                if model.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH and visible[model.geom_group[i]]
-                and model.geom_rgba[i][3] > 0)
-    a, b = (1000 * float(np.median(v)) for v in times.values())
-    print(f"task {args.task}, {s} px, {args.frames} frames per buffer (median of blocks)")
-    print(f"  640 x 480 buffer : {a:6.1f} ms/frame")
-    print(f"  {s} x {s} buffer   : {b:6.1f} ms/frame   ({a / b:.2f}x faster)")
-    print(f"  identical pixels : {np.array_equal(*frames.values())} (last frame of each)")
-    print(f"  visible mesh triangles: {faces}; MSAA samples {model.vis.quality.offsamples}")
+            sim.step(a)
+            step_ms.append(1e3 * (time.perf_counter() - t))
+        if i % args.every:
+            continue
+        order = list(PROFILES) if (i // args.every) % 2 == 0 else list(reversed(PROFILES))
+        for c in cams:
+            frames = {}
+            for p in order:
+                t = time.perf_counter()
+                frames[p] = sims[p].render(c)
+                ms[(p, c)].append(1e3 * (time.perf_counter() - t))
+            for p in PROFILES:
+                d = np.abs(frames[p].astype(int) - frames["reference"])
+                diff[p] = max(diff[p], int(d.max()))
+                changed[p].append(float((d.max(-1) > 0).mean()))
+    print(f"task {args.task}, scene {args.scene}, {s} px, {len(ms[(PROFILES[0], cams[0])])} frames "
+          f"per camera and profile (median ms per frame)")
+    print(f"  physics-only step: {np.median(step_ms):6.1f} ms")
+    print(f"  {'profile':<10} {'agentview':>10} {'wrist':>8} {'both':>8} {'vs ref':>7} "
+          f"{'max px diff':>12} {'px changed':>11}")
+    both_ref = sum(np.median(ms[("reference", c)]) for c in cams)
+    for p in PROFILES:
+        a, w = (float(np.median(ms[(p, c)])) for c in cams)
+        print(f"  {p:<10} {a:>10.1f} {w:>8.1f} {a + w:>8.1f} {both_ref / (a + w):>6.2f}x "
+              f"{diff[p]:>12d} {100 * np.mean(changed[p]):>10.1f}%")
+    r = sims["faithful"].renderer
+    print(f"  culling dropped {r.culled_geoms} of {r.culled_geoms + r.drawn_geoms} geoms "
+          f"({100 * r.culled_geoms / max(1, r.culled_geoms + r.drawn_geoms):.0f} %) over both cameras")
+    print(f"  one faithful frame = {np.median(ms[('faithful', cams[0])]) / np.median(step_ms):.1f}x "
+          f"a physics-only step (agent view)")
+    for sim in sims.values():
+        sim.close()
 
 
 if __name__ == "__main__":

@@ -151,3 +151,19 @@ def test_ray_eval_records_equal_local_records(tmp_path):
         return sorted(({k: r[k] for k in keep} for r in rows), key=lambda r: r["init_index"])
 
     assert load("local") == load("ray")
+
+
+def test_rss_mb_sees_memory_this_process_touches():
+    import sys
+
+    import numpy as np
+
+    from glovla.parallel import rss_mb
+
+    if not sys.platform.startswith("linux"):
+        assert rss_mb() is None
+        return
+    before = rss_mb()
+    block = np.ones(40_000_000)  # 305 MiB, all pages written
+    assert rss_mb() - before > 250
+    del block

@@ -29,6 +29,7 @@ from glovla import constants as K
 from glovla.constants import GLOVLA, METHODS
 from glovla.io import missing_dirs
 from glovla.policies.factory import spec_help
+from glovla.sim.render import DEFAULT_PROFILE, PROFILES
 from glovla.sim.scene import is_clean
 
 
@@ -364,7 +365,8 @@ def cmd_eval(args) -> int:
     for method, spec in zip(args.method, args.policy):
         size = _image_size_for(method, spec, args.image_size)
         jobs += plan(tasks, args.runs, args.episodes, method, spec, args.seed, size,
-                     scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption)
+                     scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption,
+                     render_profile=args.render_profile)
     records = evaluate(jobs, args.out, workers=args.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address)
     summary = summarize(records)
@@ -661,6 +663,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
+    ev.add_argument("--render-profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES),
+                    help="how camera frames are drawn: faithful (default; robosuite's pixels with less work), "
+                         "reference (robosuite's renderer) or fast (no anti-aliasing: other pixels; its "
+                         "episodes are kept apart in the tables as policy '...|render=fast')")
     ev.add_argument("--eta", type=float, default=0.0, metavar="M",
                     help="bound on the center estimate's error for the Eq. 12 coverage check, m "
                          "(default 0: the simulator's centers are exact)")

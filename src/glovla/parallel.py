@@ -17,6 +17,7 @@ import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
 _WORKER_STATE: dict = {}
@@ -25,6 +26,15 @@ _WORKER_STATE: dict = {}
 def worker_state() -> dict:
     """Per-process cache (e.g. the worker's :class:`~glovla.sim.LiberoSim`)."""
     return _WORKER_STATE
+
+
+def rss_mb() -> float | None:
+    """This process's resident memory now, MiB (Linux ``/proc``; ``None`` elsewhere)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 def _resolve(fn_path: str) -> Callable[[dict], dict]:

@@ -97,18 +97,21 @@ def simulator(config: SimConfig | None = None) -> LiberoSim:
     return LiberoSim(config, scenes=resolve)
 
 
-def worker_simulator(image_size: int = SIM_IMAGE_SIZE) -> LiberoSim:
-    """This process's simulator (one per worker process, rebuilt only for another image size).
+def worker_simulator(image_size: int = SIM_IMAGE_SIZE, render_profile: str | None = None) -> LiberoSim:
+    """This process's simulator (one per worker process, rebuilt only for another image size or
+    rendering profile; ``None``: the default profile).
 
     Every job kind (evaluation, expert rollouts, feasibility, previews) shares it, so a worker
     holds one MuJoCo model and one renderer at a time.
     """
     from glovla.parallel import worker_state
 
+    config = SimConfig(image_size=int(image_size), **({} if render_profile is None else
+                                                       {"render_profile": render_profile}))
     st = worker_state()
     sim = st.get("sim")
-    if sim is None or sim.config.image_size != int(image_size):
+    if sim is None or sim.config != config:
         if sim is not None:
             sim.close()
-        sim = st["sim"] = simulator(SimConfig(image_size=int(image_size)))
+        sim = st["sim"] = simulator(config)
     return sim

@@ -129,3 +129,36 @@ def test_records_made_under_other_transport_defaults_are_run_again(tmp_path, mon
     assert calls == [0, 1, 0, 1, 0, 1, 0, 1]
     evaluate(plan(["milk"], 1, 2, "glovla", "oracle", 7, 128), tmp_path, progress=False)
     assert calls == [0, 1, 0, 1, 0, 1, 0, 1]  # and the same plan again is done
+
+
+def test_render_profiles_in_the_plan_and_in_what_counts_as_done(tmp_path, monkeypatch):
+    """faithful and reference frames are the same pixels, so their records (and those made before
+    profiles existed) count for each other; fast frames differ: own policy id, never done for
+    a faithful job."""
+    from glovla.evaluation import protocol
+
+    calls = []
+
+    def fake_eval_job(job):
+        calls.append((job["render_profile"], job["init_index"]))
+        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
+                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
+                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
+                "image_size": job["image_size"], "render_profile": job["render_profile"]}
+
+    monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
+    faithful = plan(["milk"], 1, 2, "glovla", "oracle", 0, 64)
+    assert {j["render_profile"] for j in faithful} == {"faithful"} and faithful[0]["policy_id"] == "oracle"
+    fast = plan(["milk"], 1, 2, "glovla", "oracle", 0, 64, render_profile="fast")
+    assert {j["policy_id"] for j in fast} == {"oracle|render=fast"}
+    with pytest.raises(ValueError, match="render profile"):
+        plan(["milk"], 1, 2, "glovla", "oracle", 0, 64, render_profile="quick")
+    evaluate(plan(["milk"], 1, 2, "glovla", "oracle", 0, 64, render_profile="reference"), tmp_path, progress=False)
+    evaluate(faithful, tmp_path, progress=False)
+    assert calls == [("reference", 0), ("reference", 1)]  # same pixels: done
+    lines = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
+    lines[0]["render_profile"] = "fast"  # as if made with other pixels (and the same policy id)
+    del lines[1]["render_profile"]  # made before profiles: robosuite's renderer
+    (tmp_path / "records.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    evaluate(faithful, tmp_path, progress=False)
+    assert calls[2:] == [("faithful", 0)]

@@ -1,4 +1,4 @@
-"""Compare two evaluation directories episode by episode, timings left out.
+"""Compare two evaluation directories episode by episode, timings and machine facts left out.
 
     python docs/results/libero_challenge/same_records.py OLD_DIR NEW_DIR
 
@@ -10,7 +10,10 @@ import sys
 
 from glovla.evaluation.protocol import RecordStore
 
-TIMINGS = {"wall_s", "policy_time_s", "traceback", "schema"}
+# Not outcomes: timings, the worker's memory, the record format, and the rendering profile (records
+# made before profiles existed have none; "faithful" and robosuite's renderer draw the same pixels,
+# and a "fast" run has its own policy id, so it never pairs with another's episodes here).
+TIMINGS = {"wall_s", "policy_time_s", "worker_rss_mb", "render_profile", "traceback", "schema"}
 
 
 def main(old: str, new: str) -> int:

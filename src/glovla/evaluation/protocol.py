@@ -21,9 +21,11 @@ from glovla.constants import CLEAN_SCENE
 from glovla.evaluation.records import EpisodeRecord, read_record
 from glovla.expert.rollout import episode_seed
 from glovla.io import JsonlStore
-from glovla.parallel import run_jobs, worker_state
+from glovla.parallel import rss_mb, run_jobs, worker_state
 from glovla.scenes import is_scene_file, suite_of
 from glovla.sim import get_task
+from glovla.sim.render import DEFAULT_PROFILE, PIXEL_CLASS
+from glovla.sim.render import profile as render_profile_of
 
 EPISODES_PER_RUN = 10
 
@@ -54,12 +56,15 @@ class RecordStore(JsonlStore):
 
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
          scenes=(None,), transport: dict | None = None, first_run: int = 0,
-         corruption: str | None = None) -> list[dict]:
+         corruption: str | None = None, render_profile: str = DEFAULT_PROFILE) -> list[dict]:
     """Episode jobs: per task and scene, runs ``first_run`` .. ``first_run + runs - 1`` of
     ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``).
 
     ``corruption``: a :data:`~glovla.evaluation.corruptions.CORRUPTIONS` name the policies see
-    their images through (a validation set for training recipes); it joins the policy id."""
+    their images through (a validation set for training recipes); it joins the policy id.
+    ``render_profile``: :data:`~glovla.sim.render.PROFILES` name; one whose pixels differ from
+    the reference renderer's (``fast``) joins the policy id, so its episodes never mix with
+    others in a table."""
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
     if runs < 1 or episodes < 1:
@@ -78,6 +83,9 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
     if corruption is not None:
         policy_id += f"|corruption={corruption}"
+    render_profile_of(render_profile)  # ValueError naming the profiles
+    if PIXEL_CLASS[render_profile] != PIXEL_CLASS[DEFAULT_PROFILE]:
+        policy_id += f"|render={render_profile}"
     resolved = resolved_transport(transport)
     for task in tasks:
         task = get_task(task)
@@ -93,7 +101,7 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                                  "method": method, "policy": policy_spec, "policy_id": policy_id,
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
                                  "transport": dict(transport or {}), "transport_config": resolved,
-                                 "corruption": corruption})
+                                 "corruption": corruption, "render_profile": render_profile})
     return jobs
 
 
@@ -114,7 +122,7 @@ def eval_job(job: dict) -> dict:
     from glovla.scenes import worker_simulator
 
     st = worker_state()
-    sim = worker_simulator(job["image_size"])
+    sim = worker_simulator(job["image_size"], job.get("render_profile", DEFAULT_PROFILE))
     try:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))
@@ -144,6 +152,8 @@ def eval_job(job: dict) -> dict:
     rec["transport_config"] = job["transport_config"]
     rec["run"] = job["run"]
     rec["image_size"] = job["image_size"]
+    rec["render_profile"] = job.get("render_profile", DEFAULT_PROFILE)
+    rec["worker_rss_mb"] = rss_mb()
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]
     return rec
@@ -188,16 +198,21 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     def key(j):
         return (suites[j["scene"]], j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
-    def finished(j):  # recorded without error, with the same seed, image size and resolved transport config
+    def pixels(profile):  # records from before render profiles were made with robosuite's renderer
+        return PIXEL_CLASS[profile or "reference"]
+
+    def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config
         r = done.get(key(j))
         return (r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
-                and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"])
+                and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"]
+                and pixels(r.get("render_profile")) == pixels(j.get("render_profile", DEFAULT_PROFILE)))
 
     todo = [j for j in jobs if not finished(j)]
     # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
     # episodes, and with jobs dealt out one by one every worker built every scene
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
-                       group=lambda j: [j["task"], j["scene"], j["image_size"]], max_batch=max_batch)
+                       group=lambda j: [j["task"], j["scene"], j["image_size"], j.get("render_profile")],
+                       max_batch=max_batch)
     for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
         store.append(rec)
     latest = store.latest()

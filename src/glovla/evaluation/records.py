@@ -44,11 +44,14 @@ class EpisodeRecord:
     ``exits`` (per mode exit: ``t``, ``mode``, ``guard``).
 
     Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
-    the policies needed), ``wall_s`` (s).
+    the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after
+    the episode, MiB; ``None`` where not measured).
 
     Settings: ``image_size`` (px), ``transport`` (the overrides given), ``transport_config`` (the
     resolved :class:`~glovla.control.transport.TransportConfig`), ``corruption`` (held-out image
-    corruption or ``None``), ``video`` (GIF path relative to the output directory or ``None``).
+    corruption or ``None``), ``render_profile`` (:data:`~glovla.sim.render.PROFILES` name; ``None``
+    in records from before profiles: robosuite's renderer), ``video`` (GIF path relative to the
+    output directory or ``None``).
     """
 
     suite: str
@@ -70,10 +73,12 @@ class EpisodeRecord:
     policy_time_s: float = 0.0
     renders: int = 0
     wall_s: float = 0.0
+    worker_rss_mb: float | None = None
     image_size: int | None = None
     transport: dict = field(default_factory=dict)
     transport_config: dict | None = None
     corruption: str | None = None
+    render_profile: str | None = None
     video: str | None = None
     traceback: str | None = None
     schema: int = SCHEMA

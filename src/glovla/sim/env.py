@@ -29,6 +29,8 @@ from glovla import constants as K
 from glovla.geometry import Rotation
 from glovla.sim.bodies import BodyBox
 from glovla.sim.libero_setup import libero_path, setup_libero
+from glovla.sim.render import DEFAULT_PROFILE, FrameRenderer
+from glovla.sim.render import profile as render_profile
 from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
 from glovla.sim.tasks import TaskSpec, get_task
 
@@ -63,15 +65,21 @@ class SimConfig:
         image_size: side of the square camera images, pixels.
         agentview_camera: MuJoCo camera for ``image``.
         wrist_camera: MuJoCo camera for ``wrist_image``.
+        render_profile: how frames are drawn, a name in :data:`glovla.sim.render.PROFILES`:
+            ``faithful`` (default; the same pixels as robosuite's renderer, with less work),
+            ``reference`` (robosuite's renderer itself) or ``fast`` (no multisampling: other
+            pixels, see :mod:`glovla.sim.render`).
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
     agentview_camera: str = "agentview"
     wrist_camera: str = "robot0_eye_in_hand"
+    render_profile: str = DEFAULT_PROFILE
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
             raise ValueError(f"image_size must be in [16, 1024] pixels, got {self.image_size}")
+        render_profile(self.render_profile)  # ValueError naming the choices
 
 
 def _write_scene_bddl(scene, source_path: str) -> str:
@@ -129,6 +137,7 @@ class LiberoSim:
         self._basket_box: BodyBox | None = None
         self._other_boxes: dict[str, BodyBox] = {}
         self._scene: BuiltScene | None = None
+        self._renderer: FrameRenderer | None = None
         self.t = 0  # control steps since the end of warm-up
         self.renders = 0  # camera frames rendered since construction
         _LIVE.add(self)
@@ -151,6 +160,13 @@ class LiberoSim:
         if self._env is None:
             raise RuntimeError("call reset(task, init_index) first")
         return self._env
+
+    @property
+    def renderer(self) -> FrameRenderer:
+        """The frame renderer of the built environment (its counters: frames, culled geoms)."""
+        if self._renderer is None:
+            raise RuntimeError("call reset(task, init_index) first")
+        return self._renderer
 
     def _build(self, task: TaskSpec, scene: BuiltScene | None = None) -> None:
         setup_libero()
@@ -176,6 +192,7 @@ class LiberoSim:
         _register_close_at_exit()
         self._env.reset()
         inner = self._env.env
+        self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
         self._object_box = BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
         self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
         self._other_boxes = {
@@ -365,7 +382,7 @@ class LiberoSim:
     def render(self, camera: str) -> np.ndarray:
         """One RGB frame, (S, S, 3) uint8, rotated 180 deg as in openpi's LIBERO example."""
         size = int(self.config.image_size)
-        img = self.raw_env.env.sim.render(width=size, height=size, camera_name=camera)
+        img = self.renderer.render(camera, size)
         self.renders += 1
         return np.ascontiguousarray(img[::-1, ::-1])
 
@@ -400,10 +417,18 @@ class LiberoSim:
     def close(self) -> None:
         """Free the simulator and its EGL context (idempotent)."""
         env, self._env = self._env, None
+        gl = self._renderer.ctx.gl_ctx if self._renderer is not None else None
+        self._renderer = None  # robosuite's render context must have no holder left but its sim
         self._task = None
         self._scene = None
         if env is not None:
             try:
+                if gl is not None:
+                    # MuJoCo frees a context's GL objects (textures, meshes, framebuffers) in
+                    # whichever GL context is current, and robosuite frees the render context
+                    # in close() (or, if anything still holds it, at some later garbage
+                    # collection): make ours current, or another simulator's objects go with it.
+                    gl.make_current()
                 env.close()
             except Exception:  # pragma: no cover - teardown noise from EGL drivers
                 pass

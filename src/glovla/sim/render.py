@@ -1,0 +1,225 @@
+"""Camera frames with less work: rendering profiles and view-frustum culling.
+
+On this project's machines MuJoCo draws through Mesa's software rasterizer (llvmpipe), and a
+frame's cost is set by the mesh triangles it has to process (about 300 k in a LIBERO-Object
+scene: the basket alone has 66 k), not by the number of pixels: an empty scene renders in under
+1 ms, the full one in ~55 ms at 64 px or 128 px. Two ways to draw less:
+
+- **culling** (pixel-identical): before drawing, every mesh geom whose bounding sphere lies wholly
+  outside the camera's view frustum is dropped from the frame's scene. Such a geom can produce no
+  fragment, so the image is the same bit for bit. It only holds when nothing is drawn from another
+  viewpoint, so culling switches itself off for a frame in which a light casts shadows (shadow
+  maps see from the light) or a plane or box reflects (MuJoCo draws the scene mirrored). The wrist
+  camera sees little of the arm behind it: about a third of the triangles are dropped there,
+  about a tenth for the agent-view camera.
+- **no multisampling** (changes pixels): MuJoCo's offscreen buffer uses 4x MSAA by default; a
+  buffer without it costs about a third less per frame but anti-aliases no edge.
+
+Profiles (``SimConfig(render_profile=...)``):
+
+============  =======  ======  ===========================================================
+profile       culling  MSAA    pixels
+============  =======  ======  ===========================================================
+reference     no       model   robosuite's ``MjSim.render``, unchanged
+faithful      yes      model   identical to ``reference`` (checked by the simulator tests)
+fast          yes      off     differ at edges; measured by ``benchmarks/render_cost.py``
+============  =======  ======  ===========================================================
+
+``faithful`` is the default. ``fast`` is for exploration: a number produced with it is not
+comparable with one produced with the others until both policies are re-evaluated under it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RenderProfile:
+    """How frames are drawn.
+
+    Attributes:
+        cull: drop mesh geoms outside the view frustum before drawing (pixel-identical).
+        msaa: keep the model's multisample count (``vis.quality.offsamples``); ``False`` = none.
+    """
+
+    cull: bool
+    msaa: bool
+
+
+PROFILES: dict[str, RenderProfile] = {
+    "reference": RenderProfile(cull=False, msaa=True),
+    "faithful": RenderProfile(cull=True, msaa=True),
+    "fast": RenderProfile(cull=True, msaa=False),
+}
+DEFAULT_PROFILE = "faithful"
+#: Profiles whose frames are the same bit for bit share a class; records made under one class
+#: are never mixed with another's.
+PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast"}
+
+#: Bounding spheres are inflated by this factor plus :data:`CULL_SLACK_M` before the test, so
+#: float round-off in the frustum planes can never drop a geom that reaches into the view.
+CULL_RADIUS_MARGIN = 1.05
+CULL_SLACK_M = 1e-3
+
+
+def profile(name: str) -> RenderProfile:
+    """The :class:`RenderProfile` called ``name``; ``ValueError`` names the choices."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"render profile must be one of {sorted(PROFILES)}, got {name!r}") from None
+
+
+def frustum_planes(pos, forward, up, near: float, left: float, right: float,
+                   bottom: float, top: float) -> np.ndarray:
+    """Inward unit normals of a perspective view frustum's near and four side planes.
+
+    The camera sits at ``pos`` looking along ``forward`` with ``up`` as image up; the near plane
+    is ``near`` m ahead and spans ``[left, right] x [bottom, top]`` m on it (OpenGL's
+    ``glFrustum``). Returns (5, 4) rows ``(n, d)``: a point ``x`` is inside when
+    ``n . x + d >= 0`` for every row (the far plane is left out: it only trims, never adds).
+    """
+    pos, f, u = (np.asarray(v, dtype=np.float64) for v in (pos, forward, up))
+    f = f / np.linalg.norm(f)
+    u = u - f * (u @ f)
+    u = u / np.linalg.norm(u)
+    r = np.cross(f, u)
+    normals = [
+        f,                       # near: depth >= near
+        near * r - left * f,     # x >= left at depth near (scaled with depth)
+        -near * r + right * f,   # x <= right
+        near * u - bottom * f,   # y >= bottom
+        -near * u + top * f,     # y <= top
+    ]
+    rows = []
+    for i, n in enumerate(normals):
+        n = n / np.linalg.norm(n)
+        d = -(n @ pos) - (near if i == 0 else 0.0)
+        rows.append([*n, d])
+    return np.asarray(rows)
+
+
+def spheres_outside(planes: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Which spheres lie wholly outside the frustum ``planes`` (see :func:`frustum_planes`).
+
+    Args:
+        planes: (P, 4) inward ``(normal, offset)`` rows.
+        centers: (N, 3) sphere centres, m.
+        radii: (N,) radii, m (already inflated by any margin the caller wants).
+    Returns (N,) bool: ``True`` where some plane has the whole sphere on its outer side.
+    """
+    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
+    dist = centers @ planes[:, :3].T + planes[:, 3]  # (N, P) signed distances
+    return np.any(dist < -np.asarray(radii, dtype=np.float64)[:, None], axis=1)
+
+
+class FrameRenderer:
+    """Renders RGB frames from a robosuite ``MjSim``'s offscreen context under one profile.
+
+    Draws exactly what ``MjSim.render(width, height, camera_name=...)`` draws (same scene
+    update, same context, same read-back), minus the geoms culling drops.
+
+    Args:
+        mjsim: the robosuite ``MjSim`` whose ``_render_context_offscreen`` exists.
+        render_profile: a :class:`RenderProfile` or its name in :data:`PROFILES`.
+    """
+
+    def __init__(self, mjsim, render_profile: RenderProfile | str = DEFAULT_PROFILE):
+        import mujoco
+
+        self._mj = mujoco
+        self.profile = profile(render_profile) if isinstance(render_profile, str) else render_profile
+        self.sim = mjsim
+        self.model = mjsim.model._model
+        self.data = mjsim.data._data
+        self.frames = 0  # frames rendered
+        self.drawn_geoms = 0  # geoms handed to mjr_render, summed over frames
+        self.culled_geoms = 0  # geoms culling dropped, summed over frames
+        self.ctx = None
+        self._attach()
+        # One bounding sphere per mesh geom (the model's radius, inflated once here); -1 = never cull.
+        m = self.model
+        self._radius = np.where(m.geom_type == mujoco.mjtGeom.mjGEOM_MESH,
+                                m.geom_rbound * CULL_RADIUS_MARGIN + CULL_SLACK_M, -1.0)
+
+    def _attach(self) -> None:
+        """Use the MjSim's current offscreen context, without multisampling if the profile says so."""
+        ctx = self.sim._render_context_offscreen
+        if ctx is None:
+            raise RuntimeError("this MjSim has no offscreen render context")
+        if not self.profile.msaa and self.model.vis.quality.offsamples != 0:
+            self.model.vis.quality.offsamples = 0
+            ctx.con.free()
+            ctx._set_mujoco_context_and_buffers()
+        self.ctx = ctx
+
+    def _mirrors_or_shadows(self, scn) -> bool:
+        """Whether this frame draws from another viewpoint (shadow maps or reflections)."""
+        mj = self._mj
+        if scn.flags[mj.mjtRndFlag.mjRND_SHADOW] and any(
+                scn.lights[i].castshadow for i in range(scn.nlight)):
+            return True
+        if scn.flags[mj.mjtRndFlag.mjRND_REFLECTION]:
+            for i in range(scn.ngeom):
+                g = scn.geoms[i]
+                if g.reflectance > 0 and g.type in (mj.mjtGeom.mjGEOM_PLANE, mj.mjtGeom.mjGEOM_BOX):
+                    return True
+        return False
+
+    def _cull(self, scn, width: int, height: int) -> int:
+        """Turn the mesh geoms outside the frustum of ``scn``'s camera into no-draw geoms; how many."""
+        mj = self._mj
+        # mjr_render draws (without stereo) from the mean of the scene's two eye cameras, which
+        # sit half an inter-pupillary distance to either side of the model camera.
+        cam = mj.mjv_averageCamera(scn.camera[0], scn.camera[1])
+        if cam.orthographic or self._mirrors_or_shadows(scn):
+            return 0
+        # mjr_render's projection: the vertical extent from the camera, the horizontal one from
+        # the viewport's aspect ratio around frustum_center.
+        half_w = 0.5 * (width / height) * (cam.frustum_top - cam.frustum_bottom)
+        planes = frustum_planes(cam.pos, cam.forward, cam.up, cam.frustum_near,
+                                cam.frustum_center - half_w, cam.frustum_center + half_w,
+                                cam.frustum_bottom, cam.frustum_top)
+        geom_obj = int(mj.mjtObj.mjOBJ_GEOM)
+        idx = [i for i in range(scn.ngeom)
+               if scn.geoms[i].objtype == geom_obj and self._radius[scn.geoms[i].objid] > 0]
+        if not idx:
+            return 0
+        ids = np.fromiter((scn.geoms[i].objid for i in idx), dtype=np.int64, count=len(idx))
+        out = spheres_outside(planes, self.data.geom_xpos[ids], self._radius[ids])
+        for i, o in zip(idx, out):
+            if o:
+                scn.geoms[i].type = mj.mjtGeom.mjGEOM_NONE  # mjr_render draws nothing for it
+        return int(out.sum())
+
+    def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
+        """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""
+        height = width if height is None else height
+        if self.sim._render_context_offscreen is not self.ctx:  # robosuite made a new context
+            self._attach()
+        self.frames += 1
+        # Each robosuite context owns a GL context; with several simulators in one process the
+        # one drawn into must be current (robosuite's own render assumes it is).
+        self.ctx.gl_ctx.make_current()
+        if self.profile == PROFILES["reference"]:
+            return self.sim.render(width, height, camera_name=camera)
+        mj = self._mj
+        ctx = self.ctx
+        if width > ctx.con.offWidth or height > ctx.con.offHeight:
+            ctx.update_offscreen_size(max(width, self.model.vis.global_.offwidth),
+                                      max(height, self.model.vis.global_.offheight))
+        ctx.cam.type = mj.mjtCamera.mjCAMERA_FIXED
+        ctx.cam.fixedcamid = self.sim.model.camera_name2id(camera)
+        mj.mjv_updateScene(self.model, self.data, ctx.vopt, ctx.pert, ctx.cam,
+                           mj.mjtCatBit.mjCAT_ALL, ctx.scn)
+        culled = self._cull(ctx.scn, width, height) if self.profile.cull else 0
+        self.culled_geoms += culled
+        self.drawn_geoms += ctx.scn.ngeom - culled
+        viewport = mj.MjrRect(0, 0, width, height)
+        mj.mjr_render(viewport, ctx.scn, ctx.con)
+        rgb = np.empty((height, width, 3), dtype=np.uint8)
+        mj.mjr_readPixels(rgb=rgb, depth=None, viewport=viewport, con=ctx.con)
+        return rgb

@@ -1,0 +1,117 @@
+"""Rendering profiles: the frustum test on literal inputs, and on the simulator: the faithful
+profile's pixels equal robosuite's own renderer's, the fast one's differ, and closing one
+simulator leaves another's frames intact."""
+
+import weakref
+
+import numpy as np
+import pytest
+
+from glovla.sim import SimConfig
+from glovla.sim.render import PROFILES, frustum_planes, profile, spheres_outside
+
+# A camera at the origin looking along +x with +z up; right is then -y. The near plane 1 m ahead
+# spans [-1, 1] x [-1, 1] m, so the frustum is a 90-degree pyramid.
+PLANES = frustum_planes([0, 0, 0], [1, 0, 0], [0, 0, 1], 1.0, -1.0, 1.0, -1.0, 1.0)
+
+
+def test_frustum_planes_contain_the_view_axis_and_exclude_what_is_behind_or_beside():
+    def inside(p):
+        return bool(np.all(PLANES[:, :3] @ np.asarray(p, float) + PLANES[:, 3] >= 0))
+
+    assert inside([2, 0, 0]) and inside([5, 4.9, -4.9])
+    assert not inside([0.5, 0, 0])  # before the near plane
+    assert not inside([-3, 0, 0])  # behind the camera
+    assert not inside([2, -2.1, 0])  # right of the view (right is -y)
+    assert not inside([2, 0, 2.1])  # above it
+    np.testing.assert_allclose(np.linalg.norm(PLANES[:, :3], axis=1), 1.0)
+
+
+def test_spheres_outside_on_literal_spheres():
+    centers = [[3, 0, 0], [3, -4, 0], [3, -4, 0], [-1, 0, 0], [-1, 0, 0], [3, 0, 3.3]]
+    radii = [0.1, 0.5, 1.0, 0.5, 2.5, 0.2]
+    # right-side plane: x - 3 >= ... ; distance of (3, -4, 0) to it is (3 - 4) / sqrt(2) = -0.707
+    assert spheres_outside(PLANES, centers, radii).tolist() == [False, True, False, True, False, True]
+
+
+def test_a_sphere_called_outside_has_no_point_inside_the_frustum():
+    rng = np.random.default_rng(0)
+    centers = rng.uniform(-4, 6, (400, 3))
+    radii = rng.uniform(0.05, 2.0, 400)
+    out = spheres_outside(PLANES, centers, radii)
+    assert 50 < out.sum() < 350  # both kinds occur
+    dirs = rng.normal(size=(64, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    for c, r in zip(centers[out], radii[out]):
+        pts = c + r * np.vstack([dirs * s for s in (0.0, 0.5, 1.0)])
+        assert not np.any(np.all(pts @ PLANES[:, :3].T + PLANES[:, 3] >= 0, axis=1))
+
+
+def test_profiles_and_bad_names():
+    assert PROFILES["faithful"].cull and PROFILES["faithful"].msaa
+    assert not PROFILES["reference"].cull
+    assert not PROFILES["fast"].msaa
+    with pytest.raises(ValueError, match="faithful"):
+        profile("quick")
+    with pytest.raises(ValueError, match="render profile"):
+        SimConfig(render_profile="quick")
+
+
+def _moves(n, seed=3):
+    rng = np.random.default_rng(seed)
+    return [np.r_[0.8 * rng.uniform(-1, 1, 6), [1.0 if i > n // 2 else -1.0]] for i in range(n)]
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("scene", [None, "hard-03"])
+def test_faithful_frames_equal_robosuites_own_render(sim, scene):
+    from glovla.sim.render import FrameRenderer
+
+    sim.reset("butter", 2, scene=scene)
+    mjsim = sim.raw_env.env.sim
+    ref, faithful = FrameRenderer(mjsim, "reference"), FrameRenderer(mjsim, "faithful")
+    cams = (sim.config.agentview_camera, sim.config.wrist_camera)
+    for i, a in enumerate(_moves(24)):
+        sim.step(a)
+        if i % 3 == 0:
+            for cam in cams:
+                np.testing.assert_array_equal(faithful.render(cam, 64), ref.render(cam, 64), err_msg=f"{cam} {i}")
+    assert faithful.frames == ref.frames == 16
+    assert faithful.culled_geoms > 16  # culling really dropped geoms (the wrist sees little of the arm)
+
+
+@pytest.mark.sim
+def test_fast_profile_changes_edges_only(sim):
+    from glovla.scenes import simulator
+    from glovla.sim.render import FrameRenderer
+
+    sim.reset("milk", 0)
+    before = FrameRenderer(sim.raw_env.env.sim, "reference").render(sim.config.agentview_camera, 64)
+    with simulator(SimConfig(image_size=64, render_profile="fast")) as fast:
+        fast.reset("milk", 0)
+        img = fast.observe(pixels=True)["image"]
+        assert fast.raw_env.env.sim.model.vis.quality.offsamples == 0
+    changed = np.abs(img.astype(int) - before[::-1, ::-1]).max(axis=-1)
+    # Without anti-aliasing the edges differ (15 % of the pixels at all, 4 % by more than 32
+    # levels, milk init 0, 64 px), and the rest of the image does not.
+    assert 0.02 < (changed > 0).mean() < 0.3
+    assert (changed > 32).mean() < 0.1
+
+
+@pytest.mark.sim
+def test_rebuilding_one_simulator_leaves_every_frame_intact(sim):
+    """MuJoCo frees GL objects in whichever GL context is current; an environment's must go at
+    once, in its own context, not later in another simulator's (or its successor's)."""
+    from glovla.scenes import simulator
+
+    with simulator(SimConfig(image_size=64)) as other:
+        other.reset("milk", 0)
+        sim.reset("milk", 0)
+        milk = sim.observe(pixels=True)["image"]  # the shared simulator's context is current
+        old = weakref.ref(other.renderer.ctx)
+        other.reset("ketchup", 0)  # a new environment; the old one is closed
+        assert old() is None
+        ketchup = other.observe(pixels=True)["image"]
+        np.testing.assert_array_equal(sim.observe(pixels=True)["image"], milk)
+        sim.reset("ketchup", 0)
+        np.testing.assert_array_equal(sim.observe(pixels=True)["image"], ketchup)
