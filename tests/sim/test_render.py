@@ -115,3 +115,27 @@ def test_rebuilding_one_simulator_leaves_every_frame_intact(sim):
         np.testing.assert_array_equal(sim.observe(pixels=True)["image"], milk)
         sim.reset("ketchup", 0)
         np.testing.assert_array_equal(sim.observe(pixels=True)["image"], ketchup)
+
+
+@pytest.mark.sim
+def test_a_rebuilt_simulator_frees_the_first_environment_in_a_fresh_process():
+    """PyOpenGL keeps the import error of its missing accelerator, whose traceback held every
+    frame on the stack at the first import: the first environment built in a process (hundreds
+    of MB) was never freed. Needs a fresh process: the import happens once."""
+    import subprocess
+    import sys
+
+    code = (
+        "import gc, weakref\n"
+        "from glovla.sim import LiberoSim, SimConfig\n"
+        "def first(sim):\n"
+        "    sim.reset('milk', 0)\n"
+        "    return weakref.ref(sim.raw_env.env.sim)\n"
+        "sim = LiberoSim(SimConfig(image_size=32))\n"
+        "ref = first(sim)\n"
+        "sim.reset('ketchup', 0)\n"
+        "gc.collect()\n"
+        "print('FIRST_ALIVE', ref() is not None)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert "FIRST_ALIVE False" in out.stdout, out.stdout[-2000:] + out.stderr[-2000:]

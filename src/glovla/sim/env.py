@@ -96,6 +96,21 @@ def _write_scene_bddl(scene, source_path: str) -> str:
     return str(out)
 
 
+def _trim_heap() -> None:
+    """Return freed heap pages to the OS (glibc ``malloc_trim``; a no-op elsewhere).
+
+    A LIBERO build allocates and frees hundreds of MB (model compile, texture decoding); without
+    this a process kept 100-480 MB more resident after each build (``benchmarks/worker_memory.py``,
+    11 builds: 1.69-2.91 GB untrimmed, 1.60-2.57 GB trimmed).
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        pass
+
+
 _LIVE: "weakref.WeakSet[LiberoSim]" = weakref.WeakSet()
 _ATEXIT_REGISTERED = False
 
@@ -209,6 +224,7 @@ class LiberoSim:
             scene.bind(inner)
         self._scene = scene
         self._task = task
+        _trim_heap()  # the compile's and the old model's freed pages back to the OS
 
     def init_states(self, task) -> np.ndarray:
         """The official init states of ``task``, (N, state_dim) float (clean layout)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 from pathlib import Path
 
 _DONE = False
@@ -45,6 +46,7 @@ def setup_libero() -> None:
         ) from exc
     for name in ("robosuite_logs", "robosuite"):
         logging.getLogger(name).setLevel(logging.ERROR)
+    _release_import_tracebacks()
     cfg_file = Path(os.environ["LIBERO_CONFIG_PATH"]) / "config.yaml"
     if not cfg_file.is_file():
         import yaml
@@ -55,6 +57,20 @@ def setup_libero() -> None:
         with atomic_path(cfg_file) as tmp:
             tmp.write_text(yaml.safe_dump(libero_root.get_default_path_dict()))
     _DONE = True
+
+
+def _release_import_tracebacks() -> None:
+    """Drop the traceback of the import error PyOpenGL keeps when its optional accelerator is
+    missing (``OpenGL._dispatch._IMPORT_ERROR``).
+
+    That traceback holds every frame that was on the stack at the first import - ours included,
+    with their final locals - so the first simulator built in a process (its MuJoCo model,
+    textures and GL objects: hundreds of MB) was never freed. The message stays.
+    """
+    dispatch = sys.modules.get("OpenGL._dispatch")
+    err = getattr(dispatch, "_IMPORT_ERROR", None)
+    if isinstance(err, BaseException):
+        err.__traceback__ = None
 
 
 def libero_path(key: str) -> str:

@@ -1,0 +1,50 @@
+"""Resident memory of one simulator process across scene builds (what an evaluation worker holds).
+
+    python benchmarks/worker_memory.py [--scenes N] [--image-size 64]
+
+Builds a sequence of (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of
+several tasks, then clean again), renders both cameras once in each, and prints the process's
+resident memory after each build and how many MuJoCo simulators are still alive (1 = every old
+one was freed). Nothing here asserts; the simulator tests check that old simulators are freed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import weakref
+
+PAIRS = [("alphabet_soup", None), ("alphabet_soup", "visual-shift-3"), ("alphabet_soup", "hard-03"),
+         ("butter", None), ("butter", "visual-shift-3"), ("butter", "hard-03"), ("tomato_sauce", None),
+         ("tomato_sauce", "hard-03"), ("milk", "hard-05"), ("ketchup", "hard-07"), ("alphabet_soup", None)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes", type=int, default=len(PAIRS), help=f"builds (up to {len(PAIRS)})")
+    ap.add_argument("--image-size", type=int, default=64)
+    args = ap.parse_args()
+
+    from glovla.parallel import rss_mb
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+
+    print(f"start: {rss_mb():.0f} MiB resident")
+    sim = simulator(SimConfig(image_size=args.image_size))
+    alive = []
+    peak = 0.0
+    for task, scene in PAIRS[:args.scenes]:
+        sim.reset(task, 0, scene=scene)
+        sim.observe(pixels=True)
+        alive.append(weakref.ref(sim.raw_env.env.sim))
+        gc.collect()
+        rss = rss_mb()
+        peak = max(peak, rss)
+        print(f"  {task:<14} {scene or 'clean':<15} {rss:7.0f} MiB   simulators alive: "
+              f"{sum(r() is not None for r in alive)}")
+    print(f"peak {peak:.0f} MiB")
+    sim.close()
+
+
+if __name__ == "__main__":
+    main()
