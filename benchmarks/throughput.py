@@ -6,15 +6,21 @@
 Three ways to run the same episodes (same policies, same init states, same scenes, same query
 rate: chunks of H = 10 actions, n_act = 8 executed, re-query):
 
-- ``reference``: FullVLA written the way the public LIBERO examples evaluate - a fresh
-  observation with both cameras rendered on every step, whether or not the policy is queried;
+- ``reference``: FullVLA written the way the public LIBERO examples evaluate (openpi's LIBERO
+  client): LIBERO's ``OffScreenRenderEnv`` with robosuite's camera observables on, so robosuite
+  renders both cameras inside every ``env.step`` (warm-up included) whether or not the policy
+  is queried; images from robosuite's observation dict, rotated 180 degrees; the state in our
+  policies' convention. None of our rendering work is in it (robosuite's renderer, its own
+  simulator);
 - ``fullvla``: our runner, which renders only on the steps where the policy is queried;
 - ``glovla``: our hybrid policy (the transport controller needs no pixels at all).
 
-All three run in this process with one simulator (built before timing), so the ratios compare
-loops, not start-up. Then GloVLA runs through ``glovla.evaluation.protocol.evaluate`` with 1 and
-with 2 worker processes (each builds its own simulator: start-up included) for the speed-up.
-Prints ratios; asserts nothing about time. Policies default to the shipped small VLAs.
+Both of ours use the default (faithful) rendering profile. Before timing, the reference loop's
+first frames are checked to equal ours pixel for pixel. All three run in this process (each
+simulator built before timing), so the ratios compare loops, not start-up. Then GloVLA runs
+through ``glovla.evaluation.protocol.evaluate`` with 1 and with 2 worker processes (each builds
+its own simulator: start-up included) for the speed-up; ``--worker-scenes`` sets how many
+scenes that plan spans. Prints ratios; asserts nothing about time. Policies default to the shipped small VLAs.
 """
 
 from __future__ import annotations
@@ -26,28 +32,68 @@ import time
 import numpy as np
 
 
+def reference_loop_simulator(size: int):
+    """A simulator whose LIBERO ``OffScreenRenderEnv`` has robosuite's camera observables on, so
+    every ``env.step`` renders both cameras with robosuite's own renderer (the public examples'
+    environment). Init states and LIBERO-Challenge placement go through our scene machinery, the
+    same for every loop."""
+    from glovla.scenes import resolve
+    from glovla.sim import LiberoSim, SimConfig
+
+    class CameraObservablesSim(LiberoSim):
+        def _build(self, task, scene=None):
+            import libero.libero.envs as envs
+
+            original = envs.OffScreenRenderEnv
+            envs.OffScreenRenderEnv = lambda **kw: original(**{**kw, "use_camera_obs": True})
+            try:
+                super()._build(task, scene)
+            finally:
+                envs.OffScreenRenderEnv = original
+
+    return CameraObservablesSim(SimConfig(image_size=size, render_profile="reference"), scenes=resolve)
+
+
+def check_reference_frames(ref, sim) -> None:
+    """robosuite's camera observations, rotated as the examples do, must be our frames."""
+    from glovla import constants as K
+
+    obs = ref.raw_env.env._get_observations(force_update=True)
+    ours = sim.observe(pixels=True)
+    for key, cam in ((K.IMAGE, "agentview_image"), (K.WRIST_IMAGE, "robot0_eye_in_hand_image")):
+        if not np.array_equal(obs[cam][::-1, ::-1], ours[key]):
+            raise SystemExit(f"reference loop's {cam} differs from our {key}: the loops would not be comparable")
+
+
 def reference_episode(sim, task, init_index: int, policy, scene, n_act: int = 8) -> dict:
-    """FullVLA as the public LIBERO examples loop: render both cameras every step."""
+    """FullVLA as the public LIBERO examples loop: robosuite renders both cameras on every step
+    (inside ``env.step``, whether or not the policy is queried); its images, rotated 180 degrees,
+    go to the policy."""
     from glovla import constants as K
 
     t0 = time.perf_counter()
-    obs = sim.reset(task, init_index, scene=scene)
+    sim.reset(task, init_index, scene=scene)  # warm-up steps render too, as in the examples
+    env = sim.raw_env
+    obs = env.env._get_observations(force_update=True)
     policy.reset()
     queue: list = []
-    queries = success = 0
-    r0 = sim.renders
-    while sim.t < sim.task.suite_spec.max_steps:
-        obs = sim.observe(pixels=True)  # every step, as the examples do
+    queries = success = steps = 0
+    while steps < sim.task.suite_spec.max_steps:
         if not queue:
-            q = dict(obs)
-            q[K.PROMPT] = sim.task.instruction
+            q = {K.IMAGE: np.ascontiguousarray(obs["agentview_image"][::-1, ::-1]),
+                 K.WRIST_IMAGE: np.ascontiguousarray(obs["robot0_eye_in_hand_image"][::-1, ::-1]),
+                 # the state our policies were trained on (grip-site orientation; robosuite's
+                 # robot0_eef_quat is another body's frame): proprioception only, no render
+                 K.STATE: sim.observe()[K.STATE],
+                 K.PROMPT: sim.task.instruction}
             queue = list(np.asarray(policy.infer(q)["actions"])[:n_act])
             queries += 1
-        sim.step(queue.pop(0))
-        if sim.success():
+        obs, _, _, _ = env.step(np.clip(queue.pop(0), -1, 1))
+        steps += 1
+        if env.check_success():
             success = 1
             break
-    return {"success": bool(success), "steps": sim.t, "queries": queries, "renders": sim.renders - r0,
+    return {"success": bool(success), "steps": steps, "queries": queries, "renders": 2 * steps,
             "wall_s": time.perf_counter() - t0}
 
 
@@ -61,6 +107,8 @@ def main() -> None:
     ap.add_argument("--skip-workers", action="store_true", help="skip the 1-vs-2-worker part")
     ap.add_argument("--skip-loops", action="store_true", help="skip the loop comparison")
     ap.add_argument("--worker-episodes", type=int, default=10, help="init states per scene, worker part")
+    ap.add_argument("--worker-scenes", type=int, default=0,
+                    help="worker part over the first N LIBERO-Challenge scenes (0: --scenes)")
     args = ap.parse_args()
 
     from pathlib import Path
@@ -78,6 +126,10 @@ def main() -> None:
         loops(args, scenes, size, ck, full, grasp, place)
     if args.skip_workers:
         return
+    if args.worker_scenes:
+        from glovla.challenge import scene_ids
+
+        scenes = scene_ids()[:args.worker_scenes]
     jobs = plan([args.task], 1, args.worker_episodes, "glovla", f"ckpt:{ck}", 0, size, scenes=scenes)
     times = {}
     for w in (1, 2):
@@ -88,7 +140,7 @@ def main() -> None:
     print(f"GloVLA through evaluate(): {len(jobs)} episodes, 1 worker {times[1]:.1f} s "
           f"({3600 * len(jobs) / times[1]:.0f} episodes/h), 2 workers {times[2]:.1f} s "
           f"({3600 * len(jobs) / times[2]:.0f} episodes/h): speed-up {times[1] / times[2]:.2f}x "
-          f"(start-up and scene builds included)")
+          f"(start-up and scene builds included; {len(scenes)} scenes)")
 
 
 def loops(args, scenes, size, ck, full, grasp, place) -> None:
@@ -96,12 +148,15 @@ def loops(args, scenes, size, ck, full, grasp, place) -> None:
     from glovla.scenes import simulator
     from glovla.sim import SimConfig
 
-    sim = simulator(SimConfig(image_size=size))
+    sim = simulator(SimConfig(image_size=size))  # faithful rendering, the default
+    ref = reference_loop_simulator(size)
     rows = {"reference": [], "fullvla": [], "glovla": []}
     for scene in scenes:
         sim.reset(args.task, 0, scene=scene)  # build outside the timings
+        ref.reset(args.task, 0, scene=scene)
+        check_reference_frames(ref, sim)
         for i in range(args.episodes):
-            rows["reference"].append(reference_episode(sim, args.task, i, full, scene))
+            rows["reference"].append(reference_episode(ref, args.task, i, full, scene))
             for method, pol in (("fullvla", {"full": full}), ("glovla", {"grasp": grasp, "place": place})):
                 r = run_episode(sim, args.task, i, pol, EpisodeConfig(method=method), seed=i, scene=scene)
                 rows[method].append({"success": r["success"], "steps": r["steps"], "queries": r["policy_queries"],
@@ -120,6 +175,7 @@ def loops(args, scenes, size, ck, full, grasp, place) -> None:
               f"{np.mean([r['steps'] for r in rs]):>9.1f} {np.mean([r['queries'] for r in rs]):>11.1f} "
               f"{np.mean([r['renders'] for r in rs]):>11.1f} {wall:>7.2f} {rate:>11.0f} {rate / ref_rate:>12.2f}")
     sim.close()
+    ref.close()
 
 if __name__ == "__main__":
     main()
