@@ -51,7 +51,8 @@ def reference_loop_simulator(size: int):
             finally:
                 envs.OffScreenRenderEnv = original
 
-    return CameraObservablesSim(SimConfig(image_size=size, render_profile="reference"), scenes=resolve)
+    return CameraObservablesSim(SimConfig(image_size=size, render_profile="reference", robosuite_observables=True),
+                                scenes=resolve)
 
 
 def check_reference_frames(ref, sim) -> None:

@@ -81,3 +81,25 @@ def test_bad_inputs_are_clear_errors_and_never_reach_mujoco(sim):
             sim.step(bad)
     np.testing.assert_array_equal(sim.get_state(), state)
     assert sim.t == 0
+
+
+def test_robosuite_observables_off_leave_the_dynamics_and_frames_unchanged(sim):
+    """They are off by default (LiberoSim never reads them); on or off, every state is the same."""
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+
+    assert not sim.config.robosuite_observables
+    sim.reset("butter", 3)
+    assert not any(o.is_enabled() for o in sim.raw_env.env._observables.values())
+    with simulator(SimConfig(image_size=64, robosuite_observables=True)) as on:
+        on.reset("butter", 3)
+        assert all(o.is_enabled() for o in on.raw_env.env._observables.values())
+        rng = np.random.default_rng(11)
+        for i in range(40):
+            a = np.r_[0.8 * rng.uniform(-1, 1, 6), [1.0 if i > 20 else -1.0]]
+            on.step(a)
+            sim.step(a)
+            np.testing.assert_array_equal(on.get_state(), sim.get_state(), err_msg=f"step {i}")
+        a, b = on.observe(pixels=True), sim.observe(pixels=True)
+        for key in (K.IMAGE, K.WRIST_IMAGE, K.STATE, K.OBJECT_CENTER):
+            np.testing.assert_array_equal(a[key], b[key])

@@ -69,12 +69,17 @@ class SimConfig:
             ``faithful`` (default; the same pixels as robosuite's renderer, with less work),
             ``reference`` (robosuite's renderer itself) or ``fast`` (no multisampling: other
             pixels, see :mod:`glovla.sim.render`).
+        robosuite_observables: keep robosuite's observables, which it updates after each of
+            the 25 physics substeps of a step and gathers into an observation dict (about a
+            tenth of a step's cost). :meth:`LiberoSim.observe` reads the simulator itself and
+            never uses them, and they do not touch the dynamics, so they are off by default.
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
     agentview_camera: str = "agentview"
     wrist_camera: str = "robot0_eye_in_hand"
     render_profile: str = DEFAULT_PROFILE
+    robosuite_observables: bool = False
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
@@ -207,6 +212,9 @@ class LiberoSim:
         _register_close_at_exit()
         self._env.reset()
         inner = self._env.env
+        if not self.config.robosuite_observables:
+            for observable in inner._observables.values():
+                observable.set_enabled(False)  # update() and the observation dict skip it
         self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
         self._object_box = BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
         self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
