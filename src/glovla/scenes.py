@@ -25,6 +25,7 @@ from types import MappingProxyType
 
 from glovla.constants import SIM_IMAGE_SIZE
 from glovla.sim.env import LiberoSim, SimConfig
+from glovla.sim.render import DEFAULT_PROFILE
 from glovla.sim.scene import SceneBuilder, is_clean
 
 
@@ -106,8 +107,7 @@ def worker_simulator(image_size: int = SIM_IMAGE_SIZE, render_profile: str | Non
     """
     from glovla.parallel import worker_state
 
-    config = SimConfig(image_size=int(image_size), **({} if render_profile is None else
-                                                       {"render_profile": render_profile}))
+    config = SimConfig(image_size=int(image_size), render_profile=render_profile or DEFAULT_PROFILE)
     st = worker_state()
     sim = st.get("sim")
     if sim is None or sim.config != config:

@@ -16,9 +16,9 @@ import time
 
 import pytest
 
-pytestmark = pytest.mark.sim
+from glovla.evaluation.records import MACHINE_FIELDS as TIMING  # not outcomes
 
-TIMING = ("wall_s", "policy_time_s", "worker_rss_mb")  # not outcomes
+pytestmark = pytest.mark.sim
 
 
 FULL = os.environ.get("GLOVLA_KILL_CHECK") == "full"

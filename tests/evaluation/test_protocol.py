@@ -5,6 +5,7 @@ import json
 import pytest
 
 from glovla.evaluation.protocol import RecordStore, evaluate, plan, summarize
+from glovla.evaluation.records import MACHINE_FIELDS
 from glovla.policies.factory import parse_spec
 
 
@@ -78,9 +79,8 @@ def test_rerunning_resumes_and_retries_only_errors(tmp_path):
     second = evaluate(jobs, tmp_path, progress=False)
     assert [r["success"] for r in second] == [True, True] and all(r["error"] is None for r in second)
     assert len((tmp_path / "records.jsonl").read_text().splitlines()) == 3
-    machine = ("wall_s", "policy_time_s", "worker_rss_mb")  # not outcomes
-    assert {k: v for k, v in second[1].items() if k not in machine} == \
-           {k: v for k, v in first[1].items() if k not in machine}
+    assert {k: v for k, v in second[1].items() if k not in MACHINE_FIELDS} == \
+           {k: v for k, v in first[1].items() if k not in MACHINE_FIELDS}
 
 
 @pytest.mark.sim

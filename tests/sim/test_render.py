@@ -120,8 +120,8 @@ def test_rebuilding_one_simulator_leaves_every_frame_intact(sim):
 @pytest.mark.sim
 def test_a_rebuilt_simulator_frees_the_first_environment_in_a_fresh_process():
     """PyOpenGL keeps the import error of its missing accelerator, whose traceback held every
-    frame on the stack at the first import: the first environment built in a process (hundreds
-    of MB) was never freed. Needs a fresh process: the import happens once."""
+    frame on the stack at the first import: the first environment built in a process was never
+    freed. Needs a fresh process: the import happens once."""
     import subprocess
     import sys
 

@@ -9,11 +9,12 @@ check that a code change left the episodes of a fixed revision's policies and sc
 import sys
 
 from glovla.evaluation.protocol import RecordStore
+from glovla.evaluation.records import MACHINE_FIELDS
 
-# Not outcomes: timings, the worker's memory, the record format, and the rendering profile (records
-# made before profiles existed have none; "faithful" and robosuite's renderer draw the same pixels,
-# and a "fast" run has its own policy id, so it never pairs with another's episodes here).
-TIMINGS = {"wall_s", "policy_time_s", "worker_rss_mb", "render_profile", "traceback", "schema"}
+# Not outcomes: timings and the worker's memory, the record format, and the rendering profile
+# (records made before profiles existed have none; "faithful" and robosuite's renderer draw the
+# same pixels, and a "fast" run has its own policy id, so it never pairs with another's episodes).
+TIMINGS = MACHINE_FIELDS | {"render_profile", "traceback", "schema"}
 
 
 def main(old: str, new: str) -> int:

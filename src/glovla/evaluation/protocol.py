@@ -122,7 +122,7 @@ def eval_job(job: dict) -> dict:
     from glovla.scenes import worker_simulator
 
     st = worker_state()
-    sim = worker_simulator(job["image_size"], job.get("render_profile", DEFAULT_PROFILE))
+    sim = worker_simulator(job["image_size"], job["render_profile"])
     try:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))
@@ -152,7 +152,7 @@ def eval_job(job: dict) -> dict:
     rec["transport_config"] = job["transport_config"]
     rec["run"] = job["run"]
     rec["image_size"] = job["image_size"]
-    rec["render_profile"] = job.get("render_profile", DEFAULT_PROFILE)
+    rec["render_profile"] = job["render_profile"]
     rec["worker_rss_mb"] = rss_mb()
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]
@@ -205,13 +205,13 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
         r = done.get(key(j))
         return (r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
                 and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"]
-                and pixels(r.get("render_profile")) == pixels(j.get("render_profile", DEFAULT_PROFILE)))
+                and pixels(r.get("render_profile")) == pixels(j["render_profile"]))
 
     todo = [j for j in jobs if not finished(j)]
     # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
     # episodes, and with jobs dealt out one by one every worker built every scene
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
-                       group=lambda j: [j["task"], j["scene"], j["image_size"], j.get("render_profile")],
+                       group=lambda j: [j["task"], j["scene"], j["image_size"], j["render_profile"]],
                        max_batch=max_batch)
     for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
         store.append(rec)

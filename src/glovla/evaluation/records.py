@@ -83,6 +83,7 @@ class EpisodeRecord:
     traceback: str | None = None
     schema: int = SCHEMA
 
+
     def to_dict(self) -> dict:
         """The JSON-ready dict (the record's line in ``records.jsonl``)."""
         return asdict(self)
@@ -93,6 +94,11 @@ class EpisodeRecord:
         d = read_record(d)
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in names})
+
+
+#: Record fields that say how fast and on what the episode ran, not what happened in it: left out
+#: wherever two runs' records are compared episode by episode.
+MACHINE_FIELDS = frozenset({"wall_s", "policy_time_s", "worker_rss_mb"})
 
 
 def read_record(d: dict) -> dict:

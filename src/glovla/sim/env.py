@@ -70,9 +70,10 @@ class SimConfig:
             ``reference`` (robosuite's renderer itself) or ``fast`` (no multisampling: other
             pixels, see :mod:`glovla.sim.render`).
         robosuite_observables: keep robosuite's observables, which it updates after each of
-            the 25 physics substeps of a step and gathers into an observation dict (about a
-            tenth of a step's cost). :meth:`LiberoSim.observe` reads the simulator itself and
-            never uses them, and they do not touch the dynamics, so they are off by default.
+            the 25 physics substeps of a step and gathers into an observation dict (9 % of a
+            step, ``benchmarks/step_profile.py --observables``). :meth:`LiberoSim.observe`
+            reads the simulator itself and never uses them, and they do not touch the dynamics,
+            so they are off by default.
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
@@ -214,7 +215,10 @@ class LiberoSim:
         inner = self._env.env
         if not self.config.robosuite_observables:
             for observable in inner._observables.values():
-                observable.set_enabled(False)  # update() and the observation dict skip it
+                observable.set_enabled(False)  # the observation dict skips it
+            # robosuite calls this after each substep; with every observable disabled it would
+            # only loop over them doing nothing
+            inner._update_observables = lambda force=False: None
         self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
         self._object_box = BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
         self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])

@@ -64,8 +64,8 @@ def _release_import_tracebacks() -> None:
     missing (``OpenGL._dispatch._IMPORT_ERROR``).
 
     That traceback holds every frame that was on the stack at the first import - ours included,
-    with their final locals - so the first simulator built in a process (its MuJoCo model,
-    textures and GL objects: hundreds of MB) was never freed. The message stays.
+    with their final locals - so the first environment built in a process (its MuJoCo model and
+    robosuite objects) was never freed. The message stays.
     """
     dispatch = sys.modules.get("OpenGL._dispatch")
     err = getattr(dispatch, "_IMPORT_ERROR", None)

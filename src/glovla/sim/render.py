@@ -10,8 +10,8 @@ scene: the basket alone has 66 k), not by the number of pixels: an empty scene r
   fragment, so the image is the same bit for bit. It only holds when nothing is drawn from another
   viewpoint, so culling switches itself off for a frame in which a light casts shadows (shadow
   maps see from the light) or a plane or box reflects (MuJoCo draws the scene mirrored). The wrist
-  camera sees little of the arm behind it: about a third of the triangles are dropped there,
-  about a tenth for the agent-view camera.
+  camera sees little of the arm behind it, so most of what culling drops is dropped there
+  (``benchmarks/render_cost.py`` prints how much: 41 % of the geoms over both cameras).
 - **no multisampling** (changes pixels): MuJoCo's offscreen buffer uses 4x MSAA by default; a
   buffer without it costs about a third less per frame but anti-aliases no edge.
 
