@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test venv clean
+.PHONY: demo test faults venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,10 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
 	$(PY) -m pytest -q -m "not sim"
 	$(PY) -m pytest -q -m sim
+
+# fault injection only (also part of `make test`): full disk, read-only output, killed runs, bad servers
+faults: $(STAMP)
+	$(PY) -m pytest -q -m faults
 
 clean:
 	rm -rf $(VENV) runs

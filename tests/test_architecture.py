@@ -18,7 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: A module belongs to the longest prefix that names it.
 LAYERS: tuple[tuple[str, ...], ...] = (
     # 0 foundation: constants, geometry, atomic files, optional dependencies, worker pools
-    ("glovla", "glovla.constants", "glovla.extras", "glovla.io", "glovla.geometry", "glovla.gripper",
+    ("glovla", "glovla.constants", "glovla.errors", "glovla.extras", "glovla.io", "glovla.geometry", "glovla.gripper",
      "glovla.parallel"),
     # 1 the policy interface and its wire format
     ("glovla.policies", "glovla.policies.base", "glovla.policies.wrappers", "glovla.policies.msgpack_numpy"),
@@ -28,16 +28,16 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("glovla.sim",),
     # 4 scene suites, and the map from scene ids to builders
     ("glovla.challenge", "glovla.scenes"),
-    # 5 agents and data: the expert, demo/clip files, learned policies, remote clients
-    ("glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla", "glovla.policies.clients",
-     "glovla.policies.oracle"),
+    # 5 agents and data: the demo/clip file schema, the expert, clips, learned policies, remote clients
+    ("glovla.datafile", "glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla",
+     "glovla.policies.clients", "glovla.policies.oracle"),
     # 6 making policies from specs, serving them
     ("glovla.policies.factory", "glovla.policies.server"),
     # 7 evaluation: one episode, the protocol, corruptions, videos
     ("glovla.evaluation",),
     # 8 reports, tools and entry points
     ("glovla.evaluation.tables", "glovla.evaluation.plots", "glovla.evaluation.html", "glovla.evaluation.report",
-     "glovla.tools", "glovla.mainjob", "glovla.cli"),
+     "glovla.tools", "glovla.studies", "glovla.mainjob", "glovla.cli"),
 )
 
 

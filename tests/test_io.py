@@ -14,6 +14,7 @@ def test_atomic_write_replaces_the_file(tmp_path):
     assert [f.name for f in tmp_path.iterdir()] == ["x.json"]
 
 
+@pytest.mark.faults
 def test_a_crash_leaves_the_old_file_and_no_temporary(tmp_path):
     p = tmp_path / "x.txt"
     p.write_text("old")
@@ -85,6 +86,7 @@ def test_checkpoint_weights_are_not_private(tmp_path):
                                                                           "config.json": 0o644}
 
 
+@pytest.mark.faults
 def test_jsonl_store_locks_out_a_second_writer_and_releases(tmp_path):
     from glovla.io import JsonlStore, StoreLockedError
 

@@ -111,12 +111,12 @@ def test_a_users_scene_file_resolves_validates_and_counts_as_a_challenge_scene(t
 
 
 def test_scene_files_join_the_scenes_argument(tmp_path):
-    from glovla.cli import _challenge_scenes
+    from glovla.cli.common import challenge_scenes
 
     path = _scene_file(tmp_path)
-    assert _challenge_scenes(["clean", path]) == [None, path]
-    assert _challenge_scenes([path, "clutter-1"]) == ["clutter-1", path]
-    assert len(_challenge_scenes(None)) == 50
+    assert challenge_scenes(["clean", path]) == [None, path]
+    assert challenge_scenes([path, "clutter-1"]) == ["clutter-1", path]
+    assert len(challenge_scenes(None)) == 50
 
 
 @pytest.mark.sim

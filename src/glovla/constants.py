@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from glovla.errors import UnknownNameError
+
 # --------------------------------------------------------------------------------------------
 # Observation dict keys (the interface every policy sees).
 # --------------------------------------------------------------------------------------------
@@ -89,4 +91,4 @@ def get_suite(name: str) -> SuiteSpec:
     try:
         return SUITES[name]
     except KeyError:
-        raise KeyError(f"unknown suite {name!r}; valid suites: {sorted(SUITES)}") from None
+        raise UnknownNameError(f"unknown suite {name!r}; valid suites: {sorted(SUITES)}") from None

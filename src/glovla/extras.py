@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 
+from glovla.errors import MissingExtraError
+
 _EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
            "lerobot": "lerobot", "ray": "ray"}
 
@@ -14,4 +16,4 @@ def require(module: str):
         return importlib.import_module(module)
     except ImportError as exc:
         extra = _EXTRAS.get(module.split(".")[0], module)
-        raise ImportError(f"{module} is needed here: pip install 'glovla[{extra}]'") from exc
+        raise MissingExtraError(f"{module} is needed here: pip install 'glovla[{extra}]'") from exc

@@ -1,13 +1,47 @@
-"""Atomic file writes: a crash leaves the old file or none, never half a file."""
+"""Atomic file writes: a crash leaves the old file or none, never half a file.
+
+A full disk (or quota, or a file system turned read-only) while writing is an
+:class:`OutputError` naming the file and what to do, with no temporary file left behind. HDF5
+files are built in memory and written by Python (:func:`atomic_hdf5`): HDF5's own writer can
+crash the process on a full disk (a segmentation fault while it frees its objects).
+"""
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import tempfile
+import uuid
 from pathlib import Path
 from typing import Iterator
+
+from glovla.errors import UserError
+
+#: errno values that mean "the output location cannot take this file", not a bug
+_FULL = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "disk quota exceeded",
+         errno.EROFS: "the file system is read-only", errno.EFBIG: "the file is too large for the file system"}
+
+
+class OutputError(UserError, OSError):
+    """An output file that could not be written for a reason of the location (full disk, quota,
+    read-only file system); the message names the file and what to do."""
+
+
+def _output_error(path: Path, exc: BaseException, parent: Path) -> OutputError | None:
+    """The :class:`OutputError` for a failed write of ``path``, or None if the location is not at fault."""
+    reason = _FULL.get(getattr(exc, "errno", None))
+    if reason is None:
+        try:  # writers that wrap the OSError (safetensors, HDF5): ask the file system
+            st = os.statvfs(parent)
+        except OSError:
+            return None
+        if st.f_bavail > 0:
+            return None
+        reason = _FULL[errno.ENOSPC]
+    return OutputError(f"cannot write {path}: {reason} (free some space there or write somewhere else; "
+                       f"nothing was left behind)")
 
 
 @contextlib.contextmanager
@@ -15,7 +49,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     """Yield a temporary path beside ``path``; on success rename it over ``path``.
 
     The temporary file lives in the same directory, so the final :func:`os.replace` is atomic.
-    On any exception the temporary file is removed and ``path`` is left untouched.
+    On any exception the temporary file is removed and ``path`` is left untouched; a full disk
+    (or quota, or read-only file system) is raised as :class:`OutputError`.
     """
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
@@ -23,7 +58,10 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
         raise FileNotFoundError(f"output directory does not exist or is not a directory: {parent}")
     if not os.access(parent, os.W_OK):
         raise PermissionError(f"output directory is not writable: {parent}")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".tmp", dir=parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".tmp", dir=parent)
+    except OSError as exc:
+        raise (_output_error(path, exc, parent) or exc) from None
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -36,10 +74,43 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
         with open(tmp_path, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp_path, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
-        raise
+        if isinstance(exc, OutputError) or not isinstance(exc, Exception):
+            raise
+        err = _output_error(path, exc, parent)
+        if err is None:
+            raise
+        raise err from exc
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes, suffix: str | None = None) -> None:
+    """Write ``data`` to ``path`` atomically (fsync'ed)."""
+    with atomic_path(path, suffix=suffix) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+
+
+@contextlib.contextmanager
+def atomic_hdf5(path: str | os.PathLike) -> Iterator:
+    """An ``h5py.File`` open for writing that lands at ``path`` atomically when the block ends.
+
+    The file is built in memory (HDF5's ``core`` driver without a backing store) and its image
+    written by :func:`write_bytes_atomic`, so HDF5 itself never writes to the disk: on a full
+    disk this raises :class:`OutputError` instead of crashing, and leaves no temporary file.
+    Memory: about the size of the finished file, twice for a moment while it is written.
+    """
+    import h5py
+
+    f = h5py.File(f"glovla-{uuid.uuid4().hex}.hdf5", "w", driver="core", backing_store=False)
+    try:
+        yield f
+        f.flush()
+        image = f.id.get_file_image()
+    finally:
+        f.close()
+    write_bytes_atomic(path, image, suffix=".hdf5.tmp")
 
 
 def write_json_atomic(path: str | os.PathLike, obj) -> None:
@@ -48,7 +119,7 @@ def write_json_atomic(path: str | os.PathLike, obj) -> None:
         tmp.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n")
 
 
-class StoreLockedError(RuntimeError):
+class StoreLockedError(UserError, RuntimeError):
     """Another process holds the store's lock (two runs writing one output directory)."""
 
 
@@ -95,15 +166,24 @@ class JsonlStore:
         return rows
 
     def append(self, row: dict) -> None:
+        """Append one row (fsync'ed). A full disk raises :class:`OutputError`; the part of the line
+        that made it to the disk is a torn line, which the next :meth:`append` ends and
+        :meth:`load` skips."""
         line = json.dumps(row, sort_keys=True) + "\n"
-        with open(self.path, "a+b") as fh:
-            if fh.seek(0, os.SEEK_END) > 0:
-                fh.seek(-1, os.SEEK_END)
-                if fh.read(1) != b"\n":
-                    line = "\n" + line
-            fh.write(line.encode("utf-8"))
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            with open(self.path, "a+b") as fh:
+                if fh.seek(0, os.SEEK_END) > 0:
+                    fh.seek(-1, os.SEEK_END)
+                    if fh.read(1) != b"\n":
+                        line = "\n" + line
+                fh.write(line.encode("utf-8"))
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            err = _output_error(self.path, exc, self.path.parent)
+            if err is None:
+                raise
+            raise err from None
 
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
@@ -119,8 +199,9 @@ class JsonlStore:
                 other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
                 raise StoreLockedError(f"{self.path} is being written by another glovla process (pid {other}); "
                                        f"wait for it to finish or write to another directory") from None
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            with contextlib.suppress(OSError):  # the pid is for the message only (a full disk must not stop here)
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             yield
         finally:
             os.close(fd)  # closing releases the lock

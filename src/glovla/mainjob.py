@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 
 from glovla.constants import CLEAN_SCENE, FULLVLA, GLOVLA, POLICY_IMAGE_SIZE
+from glovla.evaluation.protocol import RunConfig
 from glovla.sim.scene import is_clean
 
 #: Scenes of the default run: clean plus one scene of each perturbation type (severity 3).
@@ -46,63 +47,53 @@ def shipped_policies(name: str = "libero_object") -> Path:
     return Path(str(resources.files("glovla") / "assets" / "policies" / name))
 
 
+#: The main job's run: which tasks, init states, workers, seed and output directory.
+DEFAULT_RUN = RunConfig(tasks=DEFAULT_TASKS, episodes=1, workers=2, out="runs/demo")
+
+
 @dataclass(frozen=True)
 class MainJobConfig:
     """Settings of the main job.
 
     Attributes:
-        tasks: LIBERO-Object tasks (short names), each evaluated on every scene.
-        policies: the shipped policy set (:data:`SHIPPED`); ignored with ``from_scratch``.
-        scenes: ``clean`` and/or challenge scene ids.
-        episodes: init states per scene (0 .. episodes - 1), the same for both methods.
-        workers: evaluation worker processes.
+        run: tasks (each evaluated on every scene), init states per scene (0 .. episodes - 1,
+            the same for both methods), evaluation workers, base seed (of demos, training and
+            episodes) and output directory (records are resumed if it already holds some).
+        policies: the shipped policy set (libero_object: robust recipe; libero_object_plain: random
+            shift only); ignored with from_scratch.
+        scenes: clean and/or challenge scene ids.
         videos: episodes per scene recorded as GIFs for the report (first task only: a frame
             per step costs a render).
-        out: output directory (records are resumed if it already holds some).
         from_scratch: make demos, clips and policies first instead of using the shipped ones.
-        demos: expert demos per task for ``from_scratch``.
-        train_steps: training steps per policy for ``from_scratch``.
-        image_size: camera image side for ``from_scratch`` demos and policies, pixels.
-        seed: base seed of demos, training and episodes.
+        demos: expert demos per task for from_scratch.
+        train_steps: training steps per policy for from_scratch.
+        image_size: camera image side for from_scratch demos and policies, pixels.
     """
 
-    tasks: tuple[str, ...] = DEFAULT_TASKS
+    run: RunConfig = DEFAULT_RUN
     policies: str = "libero_object"
     scenes: tuple[str, ...] = DEFAULT_SCENES
-    episodes: int = 1
-    workers: int = 2
     videos: int = 1
-    out: str = "runs/demo"
     from_scratch: bool = False
     demos: int = 10
     train_steps: int = 400
     image_size: int = POLICY_IMAGE_SIZE
-    seed: int = 0
 
     def __post_init__(self):
-        if not 1 <= self.episodes <= 50:
-            raise ValueError(f"episodes must be in [1, 50], got {self.episodes}")
+        if not 1 <= self.run.episodes <= 50:
+            raise ValueError(f"episodes must be in [1, 50], got {self.run.episodes}")
         if self.from_scratch and self.demos < 2:
             raise ValueError(f"--demos must be >= 2 for --from-scratch, got {self.demos}")
-        if not self.tasks:
+        if not self.run.tasks:
             raise ValueError("at least one task is needed")
         if not self.from_scratch:
             shipped_policies(self.policies)  # raises for an unknown set
             from glovla.sim import get_task
 
-            untrained = [t for t in self.tasks if get_task(t).short_name not in SHIPPED[self.policies]]
+            untrained = [t for t in self.run.tasks if get_task(t).short_name not in SHIPPED[self.policies]]
             if untrained:
                 raise ValueError(f"the shipped '{self.policies}' policies were not trained on {', '.join(untrained)}; "
                                  f"they know: {', '.join(SHIPPED[self.policies])}")
-
-
-def train_job(job: dict) -> dict:
-    """Worker entry point: train one policy (1 torch thread, so two can share 2 cores)."""
-    from glovla.policies.vla.train import TrainConfig, train
-
-    cfg = TrainConfig(steps=job["steps"], seed=job["seed"], threads=1, ckpt_every=max(1, job["steps"]))
-    s = train(job["data"], job["out"], cfg, progress=False)
-    return {"role": job["role"], "out": s["out"], "final_loss": s["final_loss"], "s_per_step": s["s_per_step"]}
 
 
 def _say(msg: str) -> None:
@@ -117,10 +108,10 @@ def make_policies_from_scratch(cfg: MainJobConfig, out: Path) -> Path:
     from glovla.parallel import run_jobs
 
     demo_files = []
-    for task in cfg.tasks:
+    for task in cfg.run.tasks:
         _say(f"[1/4] recording {cfg.demos} expert demos of '{task}' at {cfg.image_size} px ...")
         demo_file, results = generate_demos(task, cfg.demos, out / "demos", image_size=cfg.image_size,
-                                            seed=cfg.seed, workers=cfg.workers)
+                                            seed=cfg.run.seed, workers=cfg.run.workers)
         s = info(demo_file)
         _say(f"      {s['demos']} demos in {len(results)} attempts -> {demo_file}")
         demo_files.append(demo_file)
@@ -131,9 +122,12 @@ def make_policies_from_scratch(cfg: MainJobConfig, out: Path) -> Path:
     data = {"full": [str(f) for f in demo_files], "grasp": [str(out / "clips" / "grasp_clips.hdf5")],
             "place": [str(out / "clips" / "place_clips.hdf5")]}
     _say(f"[3/4] training FullVLA, grasp and place policies, {cfg.train_steps} steps each (same recipe) ...")
-    jobs = [{"role": r, "data": d, "out": str(ckpt / r), "steps": cfg.train_steps, "seed": cfg.seed}
+    jobs = [{"role": r, "data": d, "out": str(ckpt / r), "steps": cfg.train_steps, "seed": cfg.run.seed,
+             "ckpt_every": cfg.train_steps}
             for r, d in data.items()]
-    for r in run_jobs(train_job, jobs, workers=min(2, cfg.workers)):
+    from glovla.policies.vla.train import train_job
+
+    for r in run_jobs(train_job, jobs, workers=min(2, cfg.run.workers)):
         _say(f"      {r['role']:<5} final loss {r['final_loss']:.4f} ({r['s_per_step']:.2f} s/step) -> {r['out']}")
     return ckpt
 
@@ -147,8 +141,8 @@ def run(cfg: MainJobConfig) -> int:
     from glovla.sim import get_task
 
     t0 = time.perf_counter()
-    out = Path(cfg.out)
-    tasks = [get_task(t) for t in cfg.tasks]  # names checked before the output directory exists
+    out = Path(cfg.run.out)
+    tasks = [get_task(t) for t in cfg.run.tasks]  # names checked before the output directory exists
     scenes = [None if is_clean(s) else get_scene(s).id for s in cfg.scenes]
     out.mkdir(parents=True, exist_ok=True)
     if cfg.from_scratch:
@@ -162,19 +156,19 @@ def run(cfg: MainJobConfig) -> int:
 
     size = int(read_config(ckpt / "full")["model"]["image_size"])
     step = "[4/4]" if cfg.from_scratch else "[2/2]"
-    n = len(tasks) * len(scenes) * cfg.episodes * 2
+    n = len(tasks) * len(scenes) * cfg.run.episodes * 2
     _say(f"{step} evaluating FullVLA and GloVLA: {len(tasks)} tasks x {len(scenes)} scenes x "
-         f"{cfg.episodes} init states x 2 methods = {n} episodes, {cfg.workers} workers ...")
+         f"{cfg.run.episodes} init states x 2 methods = {n} episodes, {cfg.run.workers} workers ...")
     specs = {FULLVLA: f"ckpt:{ckpt / 'full'}", GLOVLA: f"ckpt:{ckpt}"}
     jobs = []
     for method, spec in specs.items():
-        jobs += plan(tasks, 1, cfg.episodes, method, spec, cfg.seed, size, scenes=scenes)
+        jobs += plan(tasks, 1, cfg.run.episodes, method, spec, cfg.run.seed, size, scenes=scenes)
     order = {s: i for i, s in enumerate(scenes)}
     t_order = {t.short_name: i for i, t in enumerate(tasks)}
     # one build per (task, scene) and worker, mostly
     jobs.sort(key=lambda j: (t_order[j["task"]], order[j["scene"]], j["init_index"], j["method"]))
     eval_dir = out / "eval"
-    records = evaluate(jobs, eval_dir, workers=cfg.workers, progress=True, videos=cfg.videos,
+    records = evaluate(jobs, eval_dir, workers=cfg.run.workers, progress=True, videos=cfg.videos,
                        video_tasks=[tasks[0].short_name])
     report = out / "report"
     tables = write_report([eval_dir], report)

@@ -144,7 +144,9 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
                 else:
                     yield from json.loads(fut.result())
         except BrokenProcessPool as exc:
-            raise RuntimeError(
+            from glovla.errors import JobFailedError
+
+            raise JobFailedError(
                 "a worker process died (see its output above); results finished so far were returned, "
                 "rerun the command to resume"
             ) from exc

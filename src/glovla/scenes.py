@@ -24,6 +24,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from glovla.constants import SIM_IMAGE_SIZE
+from glovla.errors import UnknownNameError
 from glovla.sim.env import LiberoSim, SimConfig
 from glovla.sim.render import DEFAULT_PROFILE
 from glovla.sim.scene import SceneBuilder, is_clean
@@ -43,7 +44,7 @@ def spec_of(scene):
         return get_scene(scene)  # KeyError names the valid ids
     path = Path(scene)
     if not path.is_file():
-        raise KeyError(f"scene file {scene!r} does not exist")
+        raise UnknownNameError(f"scene file {scene!r} does not exist")
     spec = load_scene_file(path)  # SceneSpecError names the field
     if spec.id in scene_ids():
         raise SceneSpecError(f"{path}: id {spec.id!r} is a shipped LIBERO-Challenge scene; give the file another id")
@@ -76,7 +77,7 @@ def _find(scene) -> tuple[str, SceneBuilder]:
             return name, resolver(scene)
         except KeyError as e:
             err = e
-    raise err if err is not None else KeyError(f"unknown scene {scene!r}")
+    raise err if err is not None else UnknownNameError(f"unknown scene {scene!r}")
 
 
 def resolve(scene) -> SceneBuilder | None:

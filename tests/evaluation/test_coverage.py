@@ -7,11 +7,12 @@ from pathlib import Path
 import h5py
 import pytest
 
-from glovla.cli import _coverage_ok, main
+from glovla.cli import main
+from glovla.cli.evaluate import coverage_ok
 from glovla.control.transport import TransportConfig
+from glovla.datafile import extraction_of
 from glovla.evaluation.coverage import check
 from glovla.policies.factory import parse_spec
-from glovla.policies.vla.data import extraction_of
 
 SHIPPED = Path(__file__).resolve().parents[2] / "src/glovla/assets/policies/libero_object"
 LOCAL = parse_spec("glovla", f"ckpt:{SHIPPED}")
@@ -63,11 +64,11 @@ def _args(strict, eta=0.0):
 
 
 def test_warn_by_default_refuse_with_strict(capsys):
-    assert _coverage_ok(_args(False), LOCAL, {"z_g": 0.25}) is True
+    assert coverage_ok(_args(False), LOCAL, {"z_g": 0.25}) is True
     assert "warning: grasp" in capsys.readouterr().err
-    assert _coverage_ok(_args(True), LOCAL, {"z_g": 0.25}) is False
+    assert coverage_ok(_args(True), LOCAL, {"z_g": 0.25}) is False
     assert "error: Eq. 12" in capsys.readouterr().err
-    assert _coverage_ok(_args(True), LOCAL, {}) is True
+    assert coverage_ok(_args(True), LOCAL, {}) is True
     assert capsys.readouterr().err == ""
 
 

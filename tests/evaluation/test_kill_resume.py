@@ -40,6 +40,7 @@ def _records(out):
             for r in rows}
 
 
+@pytest.mark.faults
 def test_sigkill_midway_then_resume_equals_an_uninterrupted_run(tmp_path):
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     killed = tmp_path / "killed"

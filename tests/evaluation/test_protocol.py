@@ -25,6 +25,7 @@ def test_plan_splits_the_50_init_states_into_5_runs_of_10():
         plan(["milk"], 2, 10, "glovla", "oracle", 0, 64, first_run=4)
 
 
+@pytest.mark.faults
 def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):
     s = RecordStore(tmp_path)
     base = {"suite": "libero_object", "scene": None, "task": "milk", "method": "glovla", "policy_id": "p"}
@@ -40,6 +41,23 @@ def test_store_ignores_a_torn_last_line_and_keeps_the_latest_record(tmp_path):
     s.append({**base, "init_index": 2, "success": True, "error": None})
     s.append({**base, "init_index": 3, "success": False, "error": None})
     assert sorted(k[3] for k in s.latest()) == [0, 1, 2, 3]
+
+
+@pytest.mark.faults
+def test_duplicated_record_lines_count_once_in_tables_and_resumption(tmp_path):
+    """A records file with lines copied twice (a hand merge, a restored backup): one episode each."""
+    from glovla.evaluation.tables import load_records, table1
+
+    s = RecordStore(tmp_path)
+    base = {"suite": "libero_object", "scene": None, "task": "milk", "method": "glovla", "policy_id": "p", "run": 0}
+    for i, ok in enumerate((True, False)):
+        s.append({**base, "init_index": i, "success": ok, "error": None})
+    lines = s.path.read_text().splitlines(keepends=True)
+    s.path.write_text(lines[0] + lines[0] + lines[1] + lines[0])  # the success three times
+    recs = load_records([tmp_path])
+    assert sorted(r["init_index"] for r in recs) == [0, 1]
+    assert table1(recs)["rows"][0] == ["Milk", "-", "50.0", "-"]  # 1 of 2, not 3 of 4
+    assert len(s.latest()) == 2
 
 
 def test_summary_is_mean_and_sample_std_over_runs_and_errors_are_apart():
@@ -66,6 +84,7 @@ def test_policy_specs():
         parse_spec("fullvla", "grasp=vla:a")
 
 
+@pytest.mark.faults
 @pytest.mark.sim
 def test_rerunning_resumes_and_retries_only_errors(tmp_path):
     jobs = plan(["tomato_sauce"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=64)

@@ -7,7 +7,8 @@ import h5py
 import numpy as np
 import pytest
 
-from glovla.expert.recording import DemoFileError, info, open_demos, read_demo, replay
+from glovla.datafile import DemoFileError, open_demos, read_demo
+from glovla.expert.recording import info, replay
 from glovla.expert.rollout import generate_demos
 
 pytestmark = pytest.mark.sim
@@ -47,6 +48,16 @@ def test_replay_reproduces_the_recorded_states(demo_file, sim):
     rep = replay(demo_file[0], sim=sim)
     assert rep["all_ok"]
     assert all(r["max_state_error"] == 0.0 and r["success"] for r in rep["demos"])
+
+
+def test_the_file_rebuilds_the_simulator_it_was_recorded_in(demo_file):
+    from glovla.datafile import simulator_of
+
+    sim, task, scene = simulator_of(demo_file[0])
+    with sim:
+        assert (sim.config.image_size, task.short_name, scene) == (32, "alphabet_soup", None)
+        rep = replay(demo_file[0], sim=sim)  # and the demos replay in it exactly
+    assert rep["all_ok"] and all(r["max_state_error"] == 0.0 for r in rep["demos"])
 
 
 def test_replay_detects_tampered_actions(demo_file, sim, tmp_path):

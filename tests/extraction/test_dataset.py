@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from glovla.cli import main
-from glovla.expert.recording import DemoFileError
+from glovla.datafile import DemoFileError
 from glovla.expert.rollout import generate_demos
 from glovla.extraction.dataset import extract
 from glovla.extraction.rules import ExtractionConfig

@@ -24,7 +24,7 @@ from glovla.policies import msgpack_numpy  # noqa: E402
 from glovla.policies.base import BasePolicy  # noqa: E402
 from glovla.policies.clients import PolicyConnectionError, RemotePolicyError  # noqa: E402
 from glovla.policies.clients.openpi import OpenPIClientPolicy, from_openpi_obs, resize_with_pad, to_openpi_obs  # noqa: E402
-from glovla.policies.server import PolicyServer, ZeroPolicy, make_served_policy, serve_main  # noqa: E402
+from glovla.policies.server import PolicyServer, ServeConfig, ZeroPolicy, make_served_policy, run_server  # noqa: E402
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -194,7 +194,10 @@ def test_served_policy_specs_name_the_valid_options():
         make_served_policy("openpi")
     with pytest.raises(ValueError, match="to serve"):
         make_served_policy("oracle")  # needs a simulator
-    assert serve_main(["--policy", "nonsense", "--port", "0"]) == 2
+    assert run_server(ServeConfig(policy="nonsense", port=0)) == 2
+    from glovla.cli import main
+
+    assert main(["serve", "--policy", "nonsense", "--port", "0"]) == 2
 
 
 # -- our openpi client ----------------------------------------------------------------------
@@ -247,6 +250,7 @@ def test_our_client_returns_the_first_seven_action_dims_and_the_server_timing():
     (np.full((10, 7), np.nan, np.float32), "non-finite"),
     (np.zeros((3, 7), np.float32), "expected horizon 10"),
 ])
+@pytest.mark.faults
 def test_our_client_rejects_bad_actions_with_a_clear_error(actions, match):
     with _served(_Recording(actions)) as server, OpenPIClientPolicy("127.0.0.1", server.port,
                                                                       expect_horizon=10) as client:
@@ -261,6 +265,7 @@ def test_our_client_rejects_a_server_announcing_another_horizon():
             client.infer(_obs())
 
 
+@pytest.mark.faults
 def test_our_client_raises_the_server_traceback_as_a_remote_policy_error():
     with _served(_Raising()) as server, OpenPIClientPolicy("127.0.0.1", server.port) as client:
         with pytest.raises(RemotePolicyError, match="policy exploded on purpose"):
@@ -268,6 +273,30 @@ def test_our_client_raises_the_server_traceback_as_a_remote_policy_error():
         assert client.infer(_obs())["actions"].shape == (2, 7)
 
 
+@pytest.mark.faults
+def test_a_server_that_answers_garbage_is_a_clear_remote_error():
+    """A websocket server that greets like openpi's, then answers bytes that are not msgpack."""
+    import threading
+
+    from websockets.sync.server import serve
+
+    from glovla.policies import msgpack_numpy
+
+    def handler(ws):
+        ws.send(msgpack_numpy.packb({"horizon": 2}))
+        for _ in ws:
+            ws.send(b"\xc1 not msgpack")
+
+    with serve(handler, "127.0.0.1", 0) as server:
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        port = server.socket.getsockname()[1]
+        with OpenPIClientPolicy("127.0.0.1", port, retries=0) as client:
+            with pytest.raises(RemotePolicyError, match="not a msgpack map .*openpi policy server"):
+                client.infer(_obs())
+        server.shutdown()
+
+
+@pytest.mark.faults
 def test_our_client_gives_up_on_a_down_server_after_its_retries_within_bounded_time():
     client = OpenPIClientPolicy("127.0.0.1", _free_port(), connect_timeout_s=1.0, retries=2, backoff_s=0.05)
     t0 = time.monotonic()
@@ -276,6 +305,7 @@ def test_our_client_gives_up_on_a_down_server_after_its_retries_within_bounded_t
     assert time.monotonic() - t0 < 5.0
 
 
+@pytest.mark.faults
 def test_our_client_times_out_on_a_slow_server():
     class Slow(BasePolicy):
         def infer(self, obs):
@@ -291,6 +321,7 @@ def test_our_client_times_out_on_a_slow_server():
         client.close()
 
 
+@pytest.mark.faults
 def test_our_client_reconnects_after_a_server_restart():
     port = _free_port()
     client = OpenPIClientPolicy("127.0.0.1", port, connect_timeout_s=2.0, retries=3, backoff_s=0.05)
@@ -490,6 +521,7 @@ def test_gr00t_reply_without_an_action_key_is_a_clear_error(gr00t_server):
     assert actions_from_gr00t(good, who="test").shape == (16, 7)
 
 
+@pytest.mark.faults
 def test_gr00t_timeout_raises_a_clear_error_and_the_recreated_socket_works_afterwards(gr00t_server):
     mute = gr00t_server(mode="mute")
     port = mute.port
@@ -600,13 +632,13 @@ def test_server_serves_a_small_vla_checkpoint_to_our_openpi_client(tmp_path):
 def test_the_image_size_a_server_announces_is_the_one_rendered_and_sent():
     """Our server announces its checkpoint's image size; eval/rollout render at it and the client
     sends it (unless told otherwise), instead of 128 px rendered and 224 px sent."""
-    from glovla.cli import _image_size_for
+    from glovla.policies.factory import image_size_for
 
     policy = _Recording()
     with _served(policy, metadata={"image_size": 48}) as server:
         spec = f"openpi://127.0.0.1:{server.port}"
-        assert _image_size_for("fullvla", spec, None) == 48
-        assert _image_size_for("fullvla", spec, 96) == 96  # --image-size wins
+        assert image_size_for("fullvla", spec, None) == 48
+        assert image_size_for("fullvla", spec, 96) == 96  # --image-size wins
         obs = {"image": np.zeros((48, 48, 3), np.uint8), "wrist_image": np.zeros((48, 48, 3), np.uint8),
                "state": np.zeros(8), "prompt": "p"}
         with OpenPIClientPolicy("127.0.0.1", server.port) as client:
@@ -617,5 +649,5 @@ def test_the_image_size_a_server_announces_is_the_one_rendered_and_sent():
     sizes = [o["image"].shape[0] for o in policy.seen]
     assert sizes == [48, 224]
     with _served(_Recording()) as server:  # announces nothing: the simulator's default, openpi's 224
-        assert _image_size_for("fullvla", f"openpi://127.0.0.1:{server.port}", None) == 128
-    assert _image_size_for("fullvla", "openpi://127.0.0.1:9", None) == 128  # nobody listens: not fatal here
+        assert image_size_for("fullvla", f"openpi://127.0.0.1:{server.port}", None) == 128
+    assert image_size_for("fullvla", "openpi://127.0.0.1:9", None) == 128  # nobody listens: not fatal here

@@ -114,16 +114,15 @@ def test_eval_policy_ids_leave_out_client_settings():
 
 
 def test_serve_on_a_port_in_use_or_a_foreign_host_is_a_clear_error(capsys):
-    import argparse
     import socket
 
-    from glovla.policies.server import run_from_args
+    from glovla.policies.server import ServeConfig, run_server
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         s.listen()
         port = s.getsockname()[1]
-        assert run_from_args(argparse.Namespace(policy="zero", host="127.0.0.1", port=port)) == 2
+        assert run_server(ServeConfig(policy="zero", host="127.0.0.1", port=port)) == 2
         assert f"cannot serve on 127.0.0.1:{port}" in capsys.readouterr().err
-    assert run_from_args(argparse.Namespace(policy="zero", host="no-such-host.invalid", port=0)) == 2
+    assert run_server(ServeConfig(policy="zero", host="no-such-host.invalid", port=0)) == 2
     assert "cannot serve on no-such-host.invalid" in capsys.readouterr().err

@@ -12,7 +12,7 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from glovla import constants as K  # noqa: E402
-from glovla.expert.recording import write_demos  # noqa: E402
+from glovla.datafile import write_demos  # noqa: E402
 from glovla.policies.vla.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
 from glovla.policies.vla.data import load_episodes  # noqa: E402
 from glovla.policies.vla.model import ModelConfig, SmallVLA, tokenize  # noqa: E402
@@ -70,7 +70,7 @@ def test_windows_pad_with_the_demo_last_action(dataset):
 def test_held_out_init_states_are_left_out(dataset, tmp_path):
     import h5py
 
-    from glovla.expert.recording import DemoFileError
+    from glovla.datafile import DemoFileError
 
     ep = load_episodes([dataset], hold_out_inits=[1])  # demos of 12, 13, 14 steps at init states 0, 1, 2
     assert len(ep) == 12 + 14
@@ -99,7 +99,7 @@ def test_held_out_init_states_are_left_out(dataset, tmp_path):
 
 
 def test_index_set_spec():
-    from glovla.cli import index_set
+    from glovla.cli.flags import index_set
 
     assert index_set("40-49") == list(range(40, 50))
     assert index_set("3,7, 0-1") == [0, 1, 3, 7] and index_set("") == []
@@ -324,7 +324,7 @@ def test_truncated_or_corrupt_checkpoint_files_name_the_file(dataset, tmp_path):
 
 def test_an_out_of_range_action_is_named_by_file_demo_and_step(tmp_path, capsys):
     from glovla.cli import main
-    from glovla.expert.recording import DemoFileError
+    from glovla.datafile import DemoFileError
 
     rng = np.random.default_rng(1)
     demo = _demo(12, rng, 6)

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from glovla.errors import UserError
+
 #: Perturbation types, in the paper's order (Fig. 3).
 TYPES = ("clutter", "distraction", "illumination", "visual_shift", "obstruction")
 
@@ -88,11 +90,11 @@ OPTIONS: Mapping[str, Mapping[str, tuple]] = MappingProxyType({
 })
 
 
-class SceneSpecError(ValueError):
+class SceneSpecError(UserError, ValueError):
     """A scene spec that cannot be used; the message names the scene and the field."""
 
 
-class SceneBuildError(RuntimeError):
+class SceneBuildError(UserError, RuntimeError):
     """A scene that cannot be built for a task or an init state (e.g. no collision-free pose)."""
 
 

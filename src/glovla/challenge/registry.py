@@ -23,6 +23,7 @@ from glovla.challenge.perturbations import (
     parse_scene,
 )
 from glovla.constants import CLEAN_SCENE
+from glovla.errors import UnknownNameError
 
 #: The clean scene (no perturbation); accepted wherever a scene id is, so clean LIBERO-Object is
 #: one more column of the same tables.
@@ -77,7 +78,7 @@ def get_scene(scene_id: str | SceneSpec) -> SceneSpec:
     for s in all_scenes():
         if s.id == scene_id:
             return s
-    raise KeyError(f"unknown scene {scene_id!r}; valid scenes: {scene_ids()} (or {CLEAN!r})")
+    raise UnknownNameError(f"unknown scene {scene_id!r}; valid scenes: {scene_ids()} (or {CLEAN!r})")
 
 
 def select(keys: list[str] | None) -> list[SceneSpec]:

@@ -21,7 +21,7 @@ import numpy as np
 
 from glovla import constants as K
 from glovla.constants import METHODS
-from glovla.control.base import Controller
+from glovla.control.base import Controller, ControllerLog
 from glovla.control.fullvla import FullVLAController
 from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
@@ -129,10 +129,8 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         record.traceback = traceback.format_exc(limit=8)
     record.steps = int(sim.t) if sim.built else 0
     if ctrl is not None and hasattr(ctrl, "steps_per_mode"):  # not if the episode failed before reset
-        record.steps_per_mode = dict(ctrl.steps_per_mode)
-        record.mode_timeline = [list(x) for x in ctrl.mode_timeline]
-        record.handoffs = [dict(h) for h in ctrl.handoffs]
-        record.exits = [dict(e) for e in ctrl.exits]
+        for name, value in ControllerLog.of(ctrl).record_fields().items():
+            setattr(record, name, value)
     record.policy_queries = int(sum(p.queries for p in timed.values()))
     record.policy_time_s = round(sum(p.seconds for p in timed.values()), 6)
     record.renders = int(sim.renders - renders0 - video_renders)  # those the policies needed

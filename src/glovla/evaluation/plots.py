@@ -22,7 +22,7 @@ from glovla.sim.scene import is_clean
 COLORS = {FULLVLA: "#9e9e9e", GLOVLA: "#1f77b4"}
 
 
-def _plt():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,11 +31,11 @@ def _plt():
     return plt
 
 
-def _save(fig, out) -> Path:
+def save_figure(fig, out) -> Path:
     out = Path(out)
     with atomic_path(out, suffix=".png") as tmp:
         fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    pyplot().close(fig)
     return out
 
 
@@ -46,14 +46,14 @@ def _finish_bars(fig, ax, title: str, out) -> Path:
     ax.set_title(title)
     ax.legend(loc="upper center", ncol=2, frameon=False)
     ax.grid(axis="y", alpha=0.3)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_groups(records: list[dict], out) -> Path | None:
     stats = group_stats(records)
     if not stats:
         return None
-    plt = _plt()
+    plt = pyplot()
     x = np.arange(len(stats))
     w = 0.38
     fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(stats) + 2), 3.4))
@@ -82,7 +82,7 @@ def plot_heatmaps(records: list[dict], out) -> Path | None:
     tasks, types, mats = heatmap_matrix(records)
     if not tasks or not types:
         return None
-    plt = _plt()
+    plt = pyplot()
     panels = [(METHOD_LABEL[m], mats[m], "viridis", (0, 100)) for m in METHODS]
     panels.append(("GloVLA - FullVLA", mats[GLOVLA] - mats[FULLVLA], "RdBu", (-100, 100)))
     fig, axes = plt.subplots(1, 3, figsize=(4.2 * 3, 0.42 * len(tasks) + 1.8), constrained_layout=True)
@@ -99,7 +99,7 @@ def plot_heatmaps(records: list[dict], out) -> Path | None:
                             color="white" if cmap == "viridis" and a[i, j] < 60 else "black")
         fig.colorbar(im, ax=ax, shrink=0.8)
     fig.suptitle("Success % per task and perturbation type (easy scenes)")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_clean(records: list[dict], out) -> Path | None:
@@ -110,7 +110,7 @@ def plot_clean(records: list[dict], out) -> Path | None:
     if not acc:
         return None
     tasks = sorted({t for _, t in acc}, key=lambda t: get_task(t).index)
-    plt = _plt()
+    plt = pyplot()
     x = np.arange(len(tasks))
     w = 0.38
     fig, ax = plt.subplots(figsize=(max(5.0, 0.8 * len(tasks) + 2), 3.2))

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,41 @@ from glovla.sim.render import DEFAULT_PROFILE, PIXEL_CLASS
 from glovla.sim.render import profile as render_profile_of
 
 EPISODES_PER_RUN = 10
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What every long job over tasks and init states shares (evaluation, the main job, the
+    expert's evaluation, LIBERO-Challenge feasibility); each command sets its own defaults.
+
+    Attributes:
+        tasks: LIBERO-Object tasks, short names or indices (empty: all ten).
+        episodes: init states per task (and per run, where there are runs), from index 0.
+        workers: worker processes (each keeps one simulator).
+        seed: base seed; an episode's seed depends only on (seed, task, init state).
+        out: output directory (resumed where it already holds records).
+    """
+
+    tasks: tuple[str, ...] = ()
+    episodes: int = EPISODES_PER_RUN
+    workers: int = 1
+    seed: int = 0
+    out: str = ""
+
+    def __post_init__(self):
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+        self.task_list()  # unknown names fail here
+
+    def task_list(self) -> list:
+        """The :class:`~glovla.sim.tasks.TaskSpec` objects, in the given order; all ten when empty
+        (a comma-separated entry counts as several)."""
+        from glovla.sim import TASKS
+
+        names = [p.strip() for v in self.tasks for p in str(v).split(",") if p.strip()]
+        return [get_task(n) for n in names] if names else list(TASKS)
 
 
 def episode_key(r: dict) -> tuple:
@@ -54,6 +90,22 @@ class RecordStore(JsonlStore):
         return out
 
 
+def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: str | None = None,
+                 render_profile: str = DEFAULT_PROFILE) -> str:
+    """The ``policy_id`` of records: the spec (without remote client settings) and whatever
+    changes what the policies do or see (transport overrides, a corruption, a rendering profile
+    with other pixels), so that such episodes never mix in a table."""
+    from glovla.policies.factory import spec_identity
+
+    policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
+    if corruption is not None:
+        policy_id += f"|corruption={corruption}"
+    render_profile_of(render_profile)  # ValueError naming the profiles
+    if PIXEL_CLASS[render_profile] != PIXEL_CLASS[DEFAULT_PROFILE]:
+        policy_id += f"|render={render_profile}"
+    return policy_id
+
+
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
          scenes=(None,), transport: dict | None = None, first_run: int = 0,
          corruption: str | None = None, render_profile: str = DEFAULT_PROFILE) -> list[dict]:
@@ -78,14 +130,7 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     # the policy id names the spec and the overrides (for tables); the resolved transport config
     # (every field, defaults included) decides whether an old record counts as done, so records
     # made under other defaults are run again rather than mixed in
-    from glovla.policies.factory import spec_identity
-
-    policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
-    if corruption is not None:
-        policy_id += f"|corruption={corruption}"
-    render_profile_of(render_profile)  # ValueError naming the profiles
-    if PIXEL_CLASS[render_profile] != PIXEL_CLASS[DEFAULT_PROFILE]:
-        policy_id += f"|render={render_profile}"
+    policy_id = policy_id_of(policy_spec, transport, corruption, render_profile)
     resolved = resolved_transport(transport)
     for task in tasks:
         task = get_task(task)

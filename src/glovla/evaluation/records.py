@@ -17,13 +17,15 @@ from __future__ import annotations
 
 from dataclasses import MISSING, asdict, dataclass, field, fields
 
+from glovla.errors import UserError
+
 SCHEMA = 2
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
 
 
-class RecordError(ValueError):
+class RecordError(UserError, ValueError):
     """A record that cannot be read (a required field missing or of the wrong type)."""
 
 

@@ -138,11 +138,13 @@ def failure_phase(record: dict) -> str | None:
         return "error"
     if record.get("success"):
         return None
-    exits = record["exits"] if "exits" in record else _exits_from_timeline(record)
-    for e in exits:
-        if e["guard"] == "budget":
-            return f"{e['mode']} budget"
-    return "step limit"
+    from glovla.control.base import ControllerLog
+
+    log = ControllerLog.of_record(record)
+    if "exits" not in record:
+        log = ControllerLog(log.steps_per_mode, log.mode_timeline, log.handoffs, tuple(_exits_from_timeline(record)))
+    first = log.first_budget_exit()
+    return "step limit" if first is None else f"{first['mode']} budget"
 
 
 def failure_table(records: list[dict]) -> dict:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from glovla import constants as K
+from glovla.errors import JobFailedError
 from glovla.expert.scripted import ScriptedExpert
 from glovla.scenes import worker_simulator
 from glovla.sim import LiberoSim, get_task
@@ -127,7 +128,7 @@ def summarize(results: list[dict]) -> dict[str, dict]:
 
 def demo_job(job: dict) -> dict:
     """Worker entry point for ``glovla demos generate``: record one episode into a shard file."""
-    from glovla.expert.recording import file_attrs, write_demos
+    from glovla.datafile import file_attrs, write_demos
     from glovla.expert.scripted import ExpertConfig
 
     sim = worker_simulator(job["image_size"])
@@ -175,9 +176,9 @@ def generate_demos(
     import h5py
     from tqdm import tqdm
 
-    from glovla.expert.recording import file_attrs
+    from glovla.datafile import file_attrs
     from glovla.expert.scripted import ExpertConfig
-    from glovla.io import atomic_path, write_json_atomic
+    from glovla.io import atomic_hdf5, write_json_atomic
     from glovla.parallel import run_jobs
 
     task = get_task(task)
@@ -210,20 +211,19 @@ def generate_demos(
     bar.close()
     ok = sorted(k for k, r in done.items() if r["success"])
     if len(ok) < num:
-        raise RuntimeError(f"only {len(ok)} of {num} demos succeeded in {len(done)} attempts for {task.short_name}")
+        raise JobFailedError(f"only {len(ok)} of {num} demos succeeded in {len(done)} attempts for {task.short_name}")
     keep = ok[:num]
-    with atomic_path(out_path, suffix=".hdf5.tmp") as tmp:
-        with h5py.File(tmp, "w") as dst:
-            data = dst.create_group("data")
-            for name, val in file_attrs(task, image_size).items():
-                data.attrs[name] = val
-            data.attrs["expert_config"] = expert_json
-            total = 0
-            for i, k in enumerate(keep):
-                with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
-                    src.copy(src["data/demo_0"], data, name=f"demo_{i}")
-                    total += int(src["data/demo_0"].attrs["num_samples"])
-            data.attrs["total"] = total
+    with atomic_hdf5(out_path) as dst:
+        data = dst.create_group("data")
+        for name, val in file_attrs(task, image_size).items():
+            data.attrs[name] = val
+        data.attrs["expert_config"] = expert_json
+        total = 0
+        for i, k in enumerate(keep):
+            with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
+                src.copy(src["data/demo_0"], data, name=f"demo_{i}")
+                total += int(src["data/demo_0"].attrs["num_samples"])
+        data.attrs["total"] = total
     shutil.rmtree(shard_dir, ignore_errors=True)
     return str(out_path), [done[k] for k in sorted(done)]
 

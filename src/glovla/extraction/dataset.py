@@ -25,37 +25,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from glovla.expert.recording import DemoFileError, check_action_range, demo_names, open_demos
+from glovla.datafile import DemoFileError, check_action_range, demo_names, open_demos, task_of_file
 from glovla.extraction.rules import ExtractionConfig, extract_clip_indices
-from glovla.io import atomic_path, output_dir, write_json_atomic
-from glovla.sim.tasks import TASKS, TaskSpec, get_task
+from glovla.io import atomic_hdf5, output_dir, write_json_atomic
+from glovla.sim.tasks import TaskSpec, get_task
 
 PHASES = ("grasp", "place")
-
-
-def task_of_file(f: h5py.File) -> TaskSpec:
-    """The LIBERO-Object task a demo file belongs to: our ``task`` attribute, else LIBERO's
-    ``problem_info`` instruction or ``bddl_file_name``, else the file name."""
-    attrs = f["data"].attrs
-    if "task" in attrs:
-        return get_task(str(attrs["task"]))
-    candidates = []
-    if "problem_info" in attrs:
-        try:
-            candidates.append(str(json.loads(attrs["problem_info"]).get("language_instruction", "")))
-        except (ValueError, TypeError):
-            pass
-    for key in ("bddl_file_name", "env_name"):
-        if key in attrs:
-            candidates.append(Path(str(attrs[key])).stem)
-    candidates.append(Path(f.filename).stem.removesuffix("_demo"))
-    for c in candidates:
-        c = c.strip().lower()
-        for t in TASKS:
-            if c in (t.instruction, t.name) or t.name in c.replace(" ", "_"):
-                return t
-    raise DemoFileError(f"{f.filename}: cannot tell which LIBERO-Object task it holds (no 'task' attribute, "
-                        f"no matching instruction in problem_info, no task name in the file name)")
 
 
 def _finite(path, demo, key, arr):
@@ -175,53 +150,51 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
 
     rows: list[dict] = []
     outputs = {ph: out_dir / f"{ph}_clips.hdf5" for ph in PHASES}
-    with (atomic_path(outputs["grasp"], suffix=".hdf5.tmp") as tmp_g,
-          atomic_path(outputs["place"], suffix=".hdf5.tmp") as tmp_p):
-        with h5py.File(tmp_g, "w") as fg, h5py.File(tmp_p, "w") as fp:
-            dst = {"grasp": fg.create_group("data"), "place": fp.create_group("data")}
-            counts = {"grasp": 0, "place": 0}
-            totals = {"grasp": 0, "place": 0}
-            first_attrs = None
-            for path in demo_files:
-                with open_demos(path) as f:
-                    task = task_of_file(f)
-                    if first_attrs is None:
-                        first_attrs = {k: f["data"].attrs[k] for k in ("env_args", "bddl_file_content")
-                                       if k in f["data"].attrs}
-                    names = demo_names(f)
-                    for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
-                        sig = demo_signals(f, name, task, sim=sim)
-                        idx = extract_clip_indices(**sig, config=config)
-                        row = {"file": str(path), "demo": name, "task": task.short_name, **idx.to_dict(),
-                               "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None}
-                        if idx.retained:
-                            for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
-                                clip = f"demo_{counts[ph]}"
-                                g = dst[ph].create_group(clip)
-                                n = _copy_slice(f["data"][name], g, sl)
-                                instr = task.grasp_instruction if ph == "grasp" else task.place_instruction
-                                g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
-                                                "task": task.short_name, "source_file": str(path),
-                                                "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
-                                if "init_index" in f["data"][name].attrs:  # lets training hold init states out
-                                    g.attrs["init_index"] = int(f["data"][name].attrs["init_index"])
-                                counts[ph] += 1
-                                totals[ph] += n
-                                row[f"{ph}_len"] = n
-                                row[f"{ph}_clip"] = clip
-                        rows.append(row)
-            for ph, fh in (("grasp", fg), ("place", fp)):
-                d = fh["data"]
-                d.attrs["total"] = totals[ph]
-                d.attrs["phase"] = ph
-                d.attrs["r_o"] = config.r_o
-                d.attrs["r_b"] = config.r_b
-                tasks = sorted({r["task"] for r in rows if r["retained"]})
-                d.attrs["tasks"] = json.dumps(tasks)
-                if len(tasks) == 1:
-                    d.attrs["task"] = tasks[0]
-                for k, v in (first_attrs or {}).items():
-                    d.attrs[k] = v
+    with atomic_hdf5(outputs["grasp"]) as fg, atomic_hdf5(outputs["place"]) as fp:
+        dst = {"grasp": fg.create_group("data"), "place": fp.create_group("data")}
+        counts = {"grasp": 0, "place": 0}
+        totals = {"grasp": 0, "place": 0}
+        first_attrs = None
+        for path in demo_files:
+            with open_demos(path) as f:
+                task = task_of_file(f)
+                if first_attrs is None:
+                    first_attrs = {k: f["data"].attrs[k] for k in ("env_args", "bddl_file_content")
+                                   if k in f["data"].attrs}
+                names = demo_names(f)
+                for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
+                    sig = demo_signals(f, name, task, sim=sim)
+                    idx = extract_clip_indices(**sig, config=config)
+                    row = {"file": str(path), "demo": name, "task": task.short_name, **idx.to_dict(),
+                           "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None}
+                    if idx.retained:
+                        for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
+                            clip = f"demo_{counts[ph]}"
+                            g = dst[ph].create_group(clip)
+                            n = _copy_slice(f["data"][name], g, sl)
+                            instr = task.grasp_instruction if ph == "grasp" else task.place_instruction
+                            g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
+                                            "task": task.short_name, "source_file": str(path),
+                                            "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
+                            if "init_index" in f["data"][name].attrs:  # lets training hold init states out
+                                g.attrs["init_index"] = int(f["data"][name].attrs["init_index"])
+                            counts[ph] += 1
+                            totals[ph] += n
+                            row[f"{ph}_len"] = n
+                            row[f"{ph}_clip"] = clip
+                    rows.append(row)
+        for ph, fh in (("grasp", fg), ("place", fp)):
+            d = fh["data"]
+            d.attrs["total"] = totals[ph]
+            d.attrs["phase"] = ph
+            d.attrs["r_o"] = config.r_o
+            d.attrs["r_b"] = config.r_b
+            tasks = sorted({r["task"] for r in rows if r["retained"]})
+            d.attrs["tasks"] = json.dumps(tasks)
+            if len(tasks) == 1:
+                d.attrs["task"] = tasks[0]
+            for k, v in (first_attrs or {}).items():
+                d.attrs[k] = v
     per_task = {}
     for t in sorted({r["task"] for r in rows}, key=lambda s: get_task(s).index):
         tr = [r for r in rows if r["task"] == t]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import urlsplit
 
-from glovla.constants import GLOVLA
+from glovla.constants import GLOVLA, SIM_IMAGE_SIZE
 from glovla.policies.base import Policy
 
 
@@ -111,7 +111,7 @@ def _openpi(arg, sim, role, seed):
     o = _remote_options(spec)
     kw = {k: v for k, v in (("request_timeout_s", o.get("timeout")), ("connect_timeout_s", o.get("connect_timeout")),
                             ("retries", o.get("retries"))) if v is not None}
-    return OpenPIClientPolicy(*_host_port(spec, 8000), **kw)
+    return OpenPIClientPolicy(*host_port(spec, 8000), **kw)
 
 
 def _gr00t(arg, sim, role, seed):
@@ -123,7 +123,7 @@ def _gr00t(arg, sim, role, seed):
         raise ValueError(f"policy spec {spec!r}: connect_timeout is an openpi option (GR00T: timeout, retries)")
     kw = {k: v for k, v in (("timeout_ms", None if "timeout" not in o else int(1000 * o["timeout"])),
                             ("retries", o.get("retries"))) if v is not None}
-    return Gr00tClientPolicy(*_host_port(spec, 5555), **kw)
+    return Gr00tClientPolicy(*host_port(spec, 5555), **kw)
 
 
 def _lerobot(arg, sim, role, seed):
@@ -166,7 +166,8 @@ REGISTRY: tuple[Scheme, ...] = (
 SCHEMES = tuple(f for s in REGISTRY for f in s.forms)
 
 
-def _host_port(spec: str, default_port: int) -> tuple[str, int]:
+def host_port(spec: str, default_port: int) -> tuple[str, int]:
+    """``scheme://HOST:PORT`` (query left out) -> ``(HOST, PORT)``, ``default_port`` when none given."""
     u = urlsplit(spec)
     if not u.hostname:
         raise ValueError(f"policy spec {spec!r}: expected {u.scheme}://HOST:PORT")
@@ -259,3 +260,37 @@ def parse_spec(method: str, spec: str) -> dict[str, str]:
 def make_policies(method: str, spec: str, sim, seed: int = 0, cache: dict | None = None) -> dict[str, Policy]:
     """Policies for ``method`` from ``spec`` (see the module docstring)."""
     return {role: _one(s, sim, role, seed, cache) for role, s in parse_spec(method, spec).items()}
+
+
+def image_size_for(method: str, spec: str, given: int | None) -> int:
+    """--image-size; else the image size our small-VLA checkpoints were trained at; else the one an
+    openpi server announces in its metadata (asked once, briefly; unreachable: not asked); else
+    the simulator's default."""
+    if given:
+        return given
+    specs = list(parse_spec(method, spec).values())
+    for s in specs:
+        if scheme_of(s) == "ckpt":
+            from glovla.policies.vla.checkpoint import read_config
+
+            return int(read_config(s.split(":", 1)[1])["model"]["image_size"])
+    for s in specs:
+        if scheme_of(s) == "openpi":
+            size = announced_image_size(s)
+            if size:
+                return size
+    return SIM_IMAGE_SIZE
+
+
+def announced_image_size(spec: str) -> int | None:
+    """The ``image_size`` in an openpi server's metadata, or None (none announced, or unreachable:
+    the evaluation then reports the connection errors per episode)."""
+    from glovla.policies.clients import PolicyConnectionError
+    from glovla.policies.clients.openpi import OpenPIClientPolicy
+    host, port = host_port(spec.split("?", 1)[0], 8000)
+    try:
+        with OpenPIClientPolicy(host, port, connect_timeout_s=3.0, retries=0) as probe:
+            size = probe.metadata.get("image_size")
+    except (PolicyConnectionError, ValueError):
+        return None
+    return size if isinstance(size, int) and not isinstance(size, bool) and 16 <= size <= 1024 else None

@@ -15,7 +15,7 @@ Binds 127.0.0.1 unless told otherwise. Policy specs (``--policy``):
 
 Usage::
 
-    python -m glovla.policies.server --policy vla:runs/ck/full --port 8000
+    glovla serve --policy vla:runs/ck/full --port 8000
     # or, from Python:
     from glovla.policies.server import PolicyServer, ZeroPolicy
     with PolicyServer(ZeroPolicy(), port=0) as server:     # port 0: any free port
@@ -26,13 +26,13 @@ Needs ``glovla[serve]`` (websockets, msgpack).
 
 from __future__ import annotations
 
-import argparse
 import http
 import logging
 import sys
 import threading
 import time
 import traceback
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -236,40 +236,43 @@ def serve(policy: Policy, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, me
     PolicyServer(policy, host=host, port=port, metadata=metadata).serve_forever()
 
 
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """Add the ``serve`` options to ``parser`` (a new one when None); used by ``glovla serve``."""
-    p = parser or argparse.ArgumentParser(prog="glovla serve", description=__doc__.split("\n\n")[0])
-    from glovla.policies.factory import spec_help
+@dataclass(frozen=True)
+class ServeConfig:
+    """What ``glovla serve`` serves, and where.
 
-    p.add_argument("--policy", required=True, help=f"policy spec: zero | {spec_help(servable_only=True)}")
-    p.add_argument("--host", default=DEFAULT_HOST, help="interface to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT, help="TCP port (default 8000; 0: any free)")
-    return p
+    Attributes:
+        policy: policy spec: zero, or a servable spec of :mod:`glovla.policies.factory`.
+        host: interface to bind (127.0.0.1 unless told otherwise).
+        port: TCP port (0: any free port).
+    """
+
+    policy: str
+    host: str = DEFAULT_HOST
+    port: int = DEFAULT_PORT
+
+    def __post_init__(self):
+        if not 0 <= self.port <= 65535:
+            raise ValueError(f"port must be in [0, 65535], got {self.port}")
 
 
-def serve_main(argv: list[str] | None = None) -> int:
-    """``glovla serve --policy SPEC [--host H] [--port P]``: serve until Ctrl-C; returns an exit code."""
-    args = build_parser().parse_args(argv)
-    return run_from_args(args)
-
-
-def run_from_args(args: argparse.Namespace) -> int:
-    """Serve from parsed :func:`build_parser` arguments (for a CLI that owns the parser)."""
+def run_server(cfg: ServeConfig) -> int:
+    """Serve ``cfg.policy`` until Ctrl-C; returns an exit code (2: a bad spec or an address that
+    cannot be bound)."""
     try:
-        policy = make_served_policy(args.policy)
+        policy = make_served_policy(cfg.policy)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    server = PolicyServer(policy, host=args.host, port=args.port)
+    server = PolicyServer(policy, host=cfg.host, port=cfg.port)
     try:
         try:
             server.start()
         except OSError as exc:  # port in use, an address not on this machine, a host that does not resolve
-            print(f"error: cannot serve on {args.host}:{args.port}: {exc.strerror or exc} "
+            print(f"error: cannot serve on {cfg.host}:{cfg.port}: {exc.strerror or exc} "
                   f"(is another server listening there, or is --host an address of this machine?)",
                   file=sys.stderr)
             return 2
-        print(f"serving {args.policy} on {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
+        print(f"serving {cfg.policy} on {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
         while server.running:
             time.sleep(0.5)
     except KeyboardInterrupt:
@@ -277,8 +280,3 @@ def run_from_args(args: argparse.Namespace) -> int:
     finally:
         server.stop()
     return 0
-
-
-if __name__ == "__main__":
-    logging.basicConfig(level=logging.INFO)
-    sys.exit(serve_main())

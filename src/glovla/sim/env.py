@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from glovla import constants as K
+from glovla.errors import InitStateError
 from glovla.geometry import Rotation
 from glovla.sim.bodies import BodyBox
 from glovla.sim.libero_setup import libero_path, setup_libero
@@ -292,7 +293,7 @@ class LiberoSim:
         self._ensure(task, scene)
         n = len(self._init_states)
         if not (isinstance(init_index, (int, np.integer)) and 0 <= init_index < n):
-            raise IndexError(f"init_index must be an int in [0, {n - 1}] for {task.short_name}, got {init_index!r}")
+            raise InitStateError(f"init_index must be an int in [0, {n - 1}] for {task.short_name}, got {init_index!r}")
         return self.reset_to_state(self._init_states[int(init_index)], warmup=warmup)
 
     def reset_to_state(self, state, warmup: bool = True) -> dict:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from glovla.constants import SuiteSpec, get_suite
+from glovla.errors import UnknownNameError
 
 
 @dataclass(frozen=True)
@@ -109,11 +110,11 @@ def get_task(key: int | str | TaskSpec) -> TaskSpec:
         i = int(key)
         if 0 <= i < len(TASKS):
             return TASKS[i]
-        raise KeyError(f"task index {i} out of range 0..{len(TASKS) - 1}")
+        raise UnknownNameError(f"task index {i} out of range 0..{len(TASKS) - 1}")
     k = str(key).strip()
     for t in TASKS:
         if k in (t.short_name, t.name, t.instruction):
             return t
-    raise KeyError(
+    raise UnknownNameError(
         f"unknown task {key!r}; valid tasks: indices 0..{len(TASKS) - 1} or one of {task_names()}"
     )

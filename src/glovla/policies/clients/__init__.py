@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import importlib
 
+from glovla.errors import UserError
+
 __all__ = ["Gr00tClientPolicy", "LeRobotPolicy", "OpenPIClientPolicy", "PolicyConnectionError",
            "RemotePolicyError", "backoff_delay"]
 
@@ -25,7 +27,7 @@ _LAZY = {"OpenPIClientPolicy": "openpi", "Gr00tClientPolicy": "gr00t", "LeRobotP
 MAX_BACKOFF_S = 10.0
 
 
-class PolicyConnectionError(ConnectionError):
+class PolicyConnectionError(UserError, ConnectionError):
     """The policy server could not be reached, or did not reply in time, after all retries."""
 
 

@@ -201,7 +201,10 @@ class OpenPIClientPolicy(BasePolicy):
         except BaseException:
             ws.close()
             raise
-        metadata = msgpack_numpy.unpackb(first) if isinstance(first, bytes) else first
+        try:
+            metadata = msgpack_numpy.unpackb(first) if isinstance(first, bytes) else first
+        except Exception:  # noqa: BLE001 - any decoder error: not an openpi server's greeting
+            metadata = first
         if not isinstance(metadata, dict):
             ws.close()
             raise ValueError(f"{self._who} sent {type(metadata).__name__} as metadata; expected a map. "
@@ -262,7 +265,11 @@ class OpenPIClientPolicy(BasePolicy):
         reply = self._with_retries(roundtrip)
         if isinstance(reply, str):
             raise RemotePolicyError(f"{self._who} raised an error:\n{reply}")
-        result = msgpack_numpy.unpackb(reply)
+        try:
+            result = msgpack_numpy.unpackb(reply)
+        except Exception as exc:  # noqa: BLE001 - any decoder error: the bytes are not a reply
+            raise RemotePolicyError(f"{self._who} answered {len(reply)} bytes that are not a msgpack map "
+                                    f"({type(exc).__name__}: {exc}); is this an openpi policy server?") from None
         out: dict[str, Any] = {"actions": actions_from_reply(result, self._who, self.expect_horizon)}
         for key in ("server_timing", "policy_timing"):
             if key in result:

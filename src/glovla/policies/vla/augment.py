@@ -25,133 +25,16 @@ reproduces checkpoints trained before this module existed batch for batch.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
-from types import MappingProxyType
 
 import numpy as np
 
 from glovla.extras import require
+from glovla.policies.vla.config import PRESETS, AugmentConfig, get_preset  # noqa: F401 (re-exported)
 
 torch = require("torch")
 F = torch.nn.functional
 
 
-@dataclass(frozen=True)
-class AugmentConfig:
-    """One augmentation recipe. Ranges ``(low, high)`` are sampled per image; probabilities are per
-    image; a range of ``(1.0, 1.0)`` or a probability of 0 turns that part off.
-
-    Units: ``shift_px`` pixels (of the training image size), ``rotate_deg`` degrees, ``hue`` a
-    fraction of the hue circle, ``cutout_size`` and ``blur_sigma_px`` relative to / in pixels.
-    Brightness, gamma and zoom are sampled log-uniformly (a factor 2 darker is as likely as a
-    factor 2 brighter).
-    """
-
-    shift_px: int = 4  #: random shift: edge-pad by this many pixels and crop back
-    rotate_deg: float = 0.0  #: largest rotation, degrees (uniform in +-)
-    zoom: tuple[float, float] = (1.0, 1.0)  #: zoom factor range (> 1 magnifies)
-    p_cutout: float = 0.0  #: probability of each of ``cutout_max`` textured occluder slots
-    cutout_max: int = 2
-    cutout_size: tuple[float, float] = (0.1, 0.3)  #: occluder side / image side
-    p_overlay: float = 0.0  #: probability of a texture overlay
-    overlay_alpha: tuple[float, float] = (0.1, 0.4)  #: overlay weight x' = (1 - a) x + a tex
-    p_photometric: float = 0.0  #: probability that the photometric jitter below applies at all
-    brightness: tuple[float, float] = (1.0, 1.0)  #: multiplicative gain
-    contrast: tuple[float, float] = (1.0, 1.0)  #: around the image's mean gray
-    saturation: tuple[float, float] = (1.0, 1.0)  #: 0 = gray, 1 = unchanged
-    hue: float = 0.0  #: largest hue rotation, fraction of the circle (uniform in +-)
-    gamma: tuple[float, float] = (1.0, 1.0)  #: x' = x ** gamma
-    tint: float = 0.0  #: largest per-channel gain deviation (gain in 1 +- tint)
-    p_blur: float = 0.0
-    blur_sigma_px: tuple[float, float] = (0.4, 1.2)
-    noise_std: float = 0.0  #: largest std of additive Gaussian noise (uniform in [0, noise_std])
-
-    def __post_init__(self):
-        if self.shift_px < 0 or self.cutout_max < 0:
-            raise ValueError(f"shift_px and cutout_max must be >= 0, got {self.shift_px}, {self.cutout_max}")
-        for name in ("p_cutout", "p_overlay", "p_photometric", "p_blur"):
-            p = getattr(self, name)
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"AugmentConfig.{name} must be a probability in [0, 1], got {p}")
-        for name in ("zoom", "cutout_size", "overlay_alpha", "brightness", "contrast", "saturation",
-                     "gamma", "blur_sigma_px"):
-            lo, hi = getattr(self, name)
-            if not (0.0 <= lo <= hi):
-                raise ValueError(f"AugmentConfig.{name} must be a range 0 <= low <= high, got {(lo, hi)}")
-        for name in ("zoom", "brightness", "gamma"):
-            if getattr(self, name)[0] <= 0.0:
-                raise ValueError(f"AugmentConfig.{name} is sampled log-uniformly: its low end must be > 0")
-        if self.overlay_alpha[1] > 1.0 or self.cutout_size[1] > 1.0:
-            raise ValueError("AugmentConfig.overlay_alpha and cutout_size must lie in [0, 1]")
-        for name in ("rotate_deg", "hue", "tint", "noise_std"):
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"AugmentConfig.{name} must be >= 0, got {getattr(self, name)}")
-
-    @property
-    def shift_only(self) -> bool:
-        """True when nothing but the random shift is on (the first recipe)."""
-        return self == AugmentConfig(shift_px=self.shift_px)
-
-    def to_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "AugmentConfig":
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"unknown augmentation settings {unknown}; valid: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
-
-    def with_overrides(self, pairs) -> "AugmentConfig":
-        """``["brightness=0.5,2", "p_blur=0"]`` -> a copy with those fields replaced."""
-        types = {f.name: f.type for f in fields(self)}
-        changes = {}
-        for pair in pairs:
-            name, sep, value = pair.partition("=")
-            if not sep or name not in types:
-                raise ValueError(f"augmentation override {pair!r}: expected NAME=VALUE "
-                                 f"with NAME one of {sorted(types)}")
-            cur = getattr(self, name)
-            try:
-                if isinstance(cur, tuple):
-                    parts = [float(v) for v in value.split(",")]
-                    if len(parts) != 2:
-                        raise ValueError
-                    changes[name] = tuple(parts)
-                else:
-                    changes[name] = type(cur)(value)
-            except ValueError:
-                want = "two numbers LOW,HIGH" if isinstance(cur, tuple) else type(cur).__name__
-                raise ValueError(f"augmentation override {pair!r}: {name} takes {want}") from None
-        return replace(self, **changes)
-
-
-#: The named recipes. ``plain`` is the first recipe (random shift only). ``robust`` adds the rest;
-#: its ranges start from the field's recipes (LIBERO's BC color jitter 0.3, openpi's crop + 5 deg
-#: rotation + brightness 0.3 / contrast 0.4 / saturation 0.5, random erasing, SODA overlays) and
-#: widen the photometric ones to a factor 2.5 in brightness either way and a 2x gamma.
-PRESETS = MappingProxyType({
-    "plain": AugmentConfig(),
-    "robust": AugmentConfig(
-        shift_px=4, rotate_deg=5.0, zoom=(0.92, 1.1),
-        p_cutout=0.35, cutout_max=2, cutout_size=(0.1, 0.3),
-        p_overlay=0.25, overlay_alpha=(0.1, 0.35),
-        p_photometric=0.9, brightness=(0.4, 2.5), contrast=(0.6, 1.5), saturation=(0.3, 1.7),
-        hue=0.08, gamma=(0.6, 1.7), tint=0.25,
-        p_blur=0.2, blur_sigma_px=(0.4, 1.2), noise_std=0.03,
-    ),
-})
-
-
-def get_preset(name: str) -> AugmentConfig:
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise ValueError(f"unknown augmentation recipe {name!r}; valid: {sorted(PRESETS)}") from None
-
-
-# ------------------------------------------------------------------------------ numpy: the shift
 def shift(imgs: np.ndarray, rng: np.random.Generator, pad: int) -> np.ndarray:
     """Random-shift augmentation: edge-pad by ``pad`` and crop back, per image. (B, S, S, 3) uint8."""
     if pad <= 0:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from glovla.errors import UserError
 from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
 
@@ -19,7 +20,7 @@ WEIGHTS = "model.safetensors"
 CONFIG = "config.json"
 
 
-class CheckpointError(ValueError):
+class CheckpointError(UserError, ValueError):
     """A checkpoint that cannot be loaded; the message says why."""
 
 

@@ -13,9 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glovla.expert.recording import DemoFileError, check_action_range, demo_names, open_demos
-
-OBS_KEYS = ("agentview_rgb", "eye_in_hand_rgb", "ee_pos", "ee_ori", "gripper_states")
+from glovla.datafile import POLICY_OBS_KEYS as OBS_KEYS
+from glovla.datafile import DemoFileError, check_action_range, demo_names, open_demos
 
 
 @dataclass
@@ -113,26 +112,6 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
         episode_end=np.concatenate(parts["end"]), instruction_id=np.concatenate(parts["instr"]),
         instructions=instructions,
     )
-
-
-def extraction_of(paths) -> dict | None:
-    """What the clip files in ``paths`` were cut with: ``{"phase", "r_o", "r_b"}`` (radii in m).
-
-    ``None`` when any file is not a clip file (full demos) or the files' phases differ; with
-    several files of one phase, the smallest radii (the region every file covers).
-    """
-    phases, r_o, r_b = set(), [], []
-    for path in paths:
-        with open_demos(path) as f:
-            attrs = f["data"].attrs
-            if "phase" not in attrs or "r_o" not in attrs or "r_b" not in attrs:
-                return None
-            phases.add(str(attrs["phase"]))
-            r_o.append(float(attrs["r_o"]))
-            r_b.append(float(attrs["r_b"]))
-    if len(phases) != 1:
-        return None
-    return {"phase": phases.pop(), "r_o": min(r_o), "r_b": min(r_b)}
 
 
 @dataclass(frozen=True)

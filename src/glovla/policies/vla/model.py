@@ -16,21 +16,15 @@ from __future__ import annotations
 
 import re
 import zlib
-from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from glovla.constants import POLICY_IMAGE_SIZE
 from glovla.extras import require
+from glovla.policies.vla.config import CAMERAS, IMAGE_NORMS, STATE_FEATURES, ModelConfig  # noqa: F401 (re-exported)
 
 torch = require("torch")
 nn = torch.nn
 F = torch.nn.functional
-
-
-#: How the 8D state (eef position 3 m, axis-angle 3 rad, fingers 2 m) enters the network, and the
-#: feature size D of each.
-STATE_FEATURES = {"axis_angle": 8, "rot6d": 11}
 
 
 def _axis_angle_to_matrix(aa: np.ndarray) -> np.ndarray:
@@ -66,66 +60,6 @@ def state_features(state, kind: str) -> np.ndarray:
         x = np.concatenate([x[:, :3], r[:, :, 0], r[:, :, 1], x[:, 6:8]], axis=1)
     x = x.astype(np.float32)
     return x[0] if single else x
-
-
-#: Input normalizations of the camera images (see :attr:`ModelConfig.image_norm`).
-IMAGE_NORMS = ("affine", "instance")
-#: The two cameras, in the order of the network's feature vector.
-CAMERAS = ("agentview", "wrist")
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """Hyper-parameters of :class:`SmallVLA` (they travel with the checkpoint)."""
-
-    image_size: int = POLICY_IMAGE_SIZE  #: side of the square input images, pixels
-    horizon: int = 10  #: H, actions per chunk
-    state_dim: int = 8  #: the raw state the policy receives
-    #: a :data:`STATE_FEATURES` key; checkpoints written before this field read as ``axis_angle``
-    state_features: str = "rot6d"
-    action_dim: int = 7
-    channels: tuple[int, ...] = (32, 64, 64, 64)
-    feat_dim: int = 256  #: per-camera feature size
-    lang_buckets: int = 1024  #: hashed vocabulary size
-    lang_dim: int = 64
-    max_tokens: int = 16
-    hidden: int = 512
-    #: how each image enters its CNN: ``affine`` maps [0, 1] to [-1, 1] (all checkpoints before
-    #: this field); ``instance`` standardizes each image per channel (mean 0, std 1), which makes
-    #: the network blind to a global per-channel gain and offset (brightness, tint, contrast)
-    image_norm: str = "affine"
-    #: cameras the network looks at, a subset of ``("agentview", "wrist")``; ``("wrist",)`` is the
-    #: wrist-only variant for local policies (the wrist camera moves with the hand, not with a
-    #: shifted scene camera). The policy interface still carries both images.
-    cameras: tuple[str, ...] = ("agentview", "wrist")
-
-    def __post_init__(self):
-        if self.image_size % 16 != 0 or self.image_size < 32:
-            raise ValueError(f"image_size must be a multiple of 16 and >= 32, got {self.image_size}")
-        if self.horizon < 1:
-            raise ValueError(f"horizon must be >= 1, got {self.horizon}")
-        if len(self.channels) != 4:
-            raise ValueError(f"channels must list 4 conv widths, got {self.channels}")
-        if self.state_features not in STATE_FEATURES:
-            raise ValueError(f"state_features must be one of {sorted(STATE_FEATURES)}, got {self.state_features!r}")
-        if not self.cameras or len(set(self.cameras)) != len(self.cameras) or not set(self.cameras) <= set(CAMERAS):
-            raise ValueError(f"cameras must be a non-empty subset of {list(CAMERAS)}, got {self.cameras!r}")
-        if self.image_norm not in IMAGE_NORMS:
-            raise ValueError(f"image_norm must be one of {list(IMAGE_NORMS)}, got {self.image_norm!r}")
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["channels"] = list(self.channels)
-        d["cameras"] = list(self.cameras)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "ModelConfig":
-        d = dict(d)
-        d["channels"] = tuple(d["channels"])
-        d["cameras"] = tuple(d.get("cameras", CAMERAS))
-        d.setdefault("state_features", "axis_angle")  # written before the field existed
-        return cls(**d)
 
 
 _WORD = re.compile(r"[a-z0-9]+")

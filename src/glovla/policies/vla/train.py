@@ -19,65 +19,23 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from glovla.datafile import extraction_of
 from glovla.extras import require
-from glovla.io import atomic_path, write_json_atomic
-from glovla.policies.vla.augment import PRESETS, AugmentConfig, augment_batch
+from glovla.io import atomic_path, output_dir, write_json_atomic
+from glovla.policies.vla.augment import AugmentConfig, augment_batch
 from glovla.policies.vla.checkpoint import read_config, save_checkpoint
-from glovla.policies.vla.data import Episodes, Normalizer, extraction_of, load_episodes, normalization
-from glovla.policies.vla.model import ModelConfig, SmallVLA, state_features, tokenize
+from glovla.policies.vla.config import ModelConfig, TrainConfig  # noqa: F401 (TrainConfig re-exported)
+from glovla.policies.vla.data import Episodes, Normalizer, load_episodes, normalization
+from glovla.policies.vla.model import SmallVLA, state_features, tokenize
 
 torch = require("torch")
 
 TRAIN_STATE = "train_state.json"
 OPTIMIZER = "optimizer.safetensors"
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """The recipe. Units: steps are optimizer steps; lr per step."""
-
-    steps: int = 3000
-    batch_size: int = 64
-    lr: float = 3e-4
-    warmup: int = 100
-    weight_decay: float = 0.0
-    #: the image augmentation recipe (stored in the checkpoint's ``train.train_config.augment``)
-    augment: AugmentConfig = field(default_factory=lambda: PRESETS["robust"])
-    horizon: int = 10
-    ckpt_every: int = 500
-    seed: int = 0
-    threads: int = 0  #: torch threads (0 = leave torch's default)
-    #: how the state enters the network (:data:`~glovla.policies.vla.model.STATE_FEATURES`);
-    #: ``axis_angle`` reproduces checkpoints trained before ``rot6d`` existed
-    state_features: str = "rot6d"
-    #: :attr:`~glovla.policies.vla.model.ModelConfig.image_norm` of the trained network
-    image_norm: str = "affine"
-    #: :attr:`~glovla.policies.vla.model.ModelConfig.cameras` of the trained network
-    cameras: tuple[str, ...] = ("agentview", "wrist")
-
-    def __post_init__(self):
-        for name in ("steps", "batch_size", "horizon", "ckpt_every"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
-        from glovla.policies.vla.model import STATE_FEATURES
-
-        if self.state_features not in STATE_FEATURES:
-            raise ValueError(f"TrainConfig.state_features must be one of {sorted(STATE_FEATURES)}, "
-                             f"got {self.state_features!r}")
-        if not isinstance(self.augment, AugmentConfig):
-            raise TypeError(f"TrainConfig.augment must be an AugmentConfig, got {type(self.augment).__name__}")
-
-    def to_dict(self) -> dict:
-        """JSON-ready (tuples as lists), as stored in checkpoints and compared on resume."""
-        d = asdict(self)
-        d["augment"] = self.augment.to_dict()
-        d["cameras"] = list(self.cameras)
-        return d
 
 
 def augment_config_of(ckpt_dir) -> AugmentConfig:
@@ -165,8 +123,6 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     would; calling again resumes. ``hold_out_inits``: official init states whose demos are left
     out (see :func:`~glovla.policies.vla.data.load_episodes`); recorded in the checkpoint.
     """
-    from tqdm import tqdm
-
     cfg = cfg or TrainConfig()
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -175,7 +131,14 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     held_out = sorted({int(i) for i in hold_out_inits})
     ep = load_episodes(data_paths, hold_out_inits=held_out)  # validated before the output exists
     extraction = extraction_of(data_paths)  # the clips' radii, for Eq. 12 at evaluation time
-    out.mkdir(parents=True, exist_ok=True)
+    with output_dir(out):  # a run that fails before its first checkpoint leaves no empty directory
+        return _train_into(out, ep, extraction, data_paths, cfg, progress, stop_at, held_out, t_load)
+
+
+def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progress: bool, stop_at, held_out,
+                t_load: float) -> dict:
+    from tqdm import tqdm
+
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
                        image_norm=cfg.image_norm, cameras=tuple(cfg.cameras))
@@ -257,3 +220,14 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
             "s_per_step": round(elapsed / max(1, done - start), 4),
             "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
             "loss_png": str(out / "loss.png")}
+
+
+def train_job(job: dict) -> dict:
+    """Worker entry point: train one policy with the ``robust`` recipe on 1 torch thread (so two
+    share 2 cores). ``job``: ``data`` (paths), ``out``, ``steps``, ``seed`` and optionally
+    ``ckpt_every`` (default 500), ``role`` (echoed back)."""
+    cfg = TrainConfig(steps=job["steps"], seed=job["seed"], threads=1,
+                      ckpt_every=min(job["steps"], job.get("ckpt_every", 500)))
+    s = train(job["data"], job["out"], cfg, progress=False)
+    return {"role": job.get("role"), "out": s["out"], "final_loss": s["final_loss"], "s_per_step": s["s_per_step"]}
+

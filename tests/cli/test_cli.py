@@ -115,6 +115,7 @@ def test_eval_rejects_empty_plans_before_any_work(capsys, tmp_path):
     assert not (tmp_path / "ev").exists()
 
 
+@pytest.mark.faults
 def test_eval_exits_3_when_episodes_end_in_errors(capsys, tmp_path):
     """A policy that cannot be loaded makes every episode an error record: the command must say so
     in its exit status (a sweep script cannot read the table)."""
@@ -165,6 +166,7 @@ def _unshare_ro_available() -> bool:
     return r.returncode == 0
 
 
+@pytest.mark.faults
 @pytest.mark.skipif(not _unshare_ro_available(), reason="needs `unshare -m` (root) for a read-only mount")
 def test_a_read_only_output_location_is_a_clear_error(tmp_path):
     import subprocess
@@ -202,3 +204,26 @@ def test_main_job_with_an_unknown_scene_or_task_leaves_nothing(tmp_path, capsys)
         assert main(["demo", *flag, "--out", str(tmp_path / "d")]) == 2
         assert "nosuch" in capsys.readouterr().err
     assert not (tmp_path / "d").exists()
+
+
+def test_user_errors_are_one_line_and_debug_shows_the_traceback(capsys, monkeypatch):
+    from glovla.errors import UnknownNameError, UserError
+
+    assert main(["expert", "eval", "--tasks", "mustard"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("glovla: error: unknown task 'mustard'") and "Traceback" not in err
+    with pytest.raises(UnknownNameError, match="unknown task 'mustard'") as info:
+        main(["--debug", "expert", "eval", "--tasks", "mustard"])
+    assert isinstance(info.value, UserError) and isinstance(info.value, KeyError)  # both, for Python callers
+
+
+def test_a_bug_keeps_its_traceback(monkeypatch):
+    """Not a user mistake: an internal error escapes the CLI as it is, not as 'glovla: error:'."""
+    import glovla.cli.tasks
+
+    def broken(args):
+        raise RuntimeError("internal bug")
+
+    monkeypatch.setattr(glovla.cli.tasks, "cmd_tasks", broken)
+    with pytest.raises(RuntimeError, match="internal bug"):
+        main(["tasks"])

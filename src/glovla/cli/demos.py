@@ -1,0 +1,113 @@
+"""``glovla demos generate|info|replay`` and ``glovla extract``: demo files and the clips cut from them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from glovla import constants as K
+from glovla.cli.common import tasks_arg
+from glovla.cli.flags import add_config_flags, config_from_args, parse_overrides, print_json
+
+
+def cmd_demos_generate(args) -> int:
+    from glovla.expert.recording import info
+    from glovla.expert.rollout import generate_demos
+    from glovla.expert.scripted import ExpertConfig
+
+    (task,) = tasks_arg([args.task])
+    expert = parse_overrides(ExpertConfig, "--expert", args.expert)
+    path, results = generate_demos(task, args.num, args.out, image_size=args.image_size, seed=args.seed,
+                                   workers=args.workers, progress=not args.json, expert=expert)
+    summary = info(path)
+    summary["attempts"] = len(results)
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"wrote {summary['demos']} demos ({summary['total_steps']} steps, {len(results)} attempts) to {path}")
+    return 0
+
+
+def cmd_demos_info(args) -> int:
+    from glovla.expert.recording import info
+
+    s = info(args.file)
+    if args.json:
+        print_json(s)
+    else:
+        for k, v in s.items():
+            print(f"{k:<14} {v}")
+    return 0
+
+
+def cmd_demos_replay(args) -> int:
+    from glovla.expert.recording import replay
+
+    rep = replay(args.file, tol=args.tol)
+    if args.json:
+        print_json(rep)
+    else:
+        for r in rep["demos"]:
+            flag = "ok" if r["ok"] else "DIVERGED"
+            print(f"{r['demo']:<10} steps={r['steps']:>4} max_state_error={r['max_state_error']:.3g} "
+                  f"success={r['success']} {flag}")
+        print("all demos reproduce" if rep["all_ok"] else f"some demos diverge beyond {args.tol:g}")
+    return 0 if rep["all_ok"] else 1
+
+
+def cmd_extract(args) -> int:
+    from glovla.extraction.dataset import extract
+    from glovla.extraction.rules import ExtractionConfig
+
+    cfg = config_from_args(ExtractionConfig, args, only=("r_o", "r_b"))
+    m = extract(args.demos, args.out, config=cfg, progress=not args.json)
+    if args.json:
+        print_json({k: v for k, v in m.items() if k != "demos"})
+        return 0
+    s = m["summary"]
+    print(f"r_o={cfg.r_o} m, r_b={cfg.r_b} m: retained {s['retained']}/{s['demos']} demos "
+          f"({100 * s['retained_fraction']:.0f}%)")
+    print(f"{'task':<18} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24}")
+    fmt = lambda x: "-" if x["count"] == 0 else f"{x['min']}/{x['mean']:.0f}/{x['max']}"  # noqa: E731
+    for t, row in s["per_task"].items():
+        print(f"{t:<18} {row['retained']:>3}/{row['demos']:<3} {fmt(row['grasp_len']):>24} "
+              f"{fmt(row['place_len']):>24}")
+        for reason in row["reasons"]:
+            print(f"    not retained: {reason}")
+    for ph, path in m["outputs"].items():
+        print(f"{ph} clips -> {path}")
+    print(f"manifest  -> {Path(args.out) / 'manifest.json'}")
+    return 0
+
+
+def register(sub) -> None:
+    from glovla.extraction.rules import ExtractionConfig
+
+    dm = sub.add_parser("demos", help="demo datasets").add_subparsers(dest="demos_cmd", required=True)
+    g = dm.add_parser("generate", help="record successful expert demos (LIBERO HDF5 layout)")
+    g.add_argument("--task", required=True)
+    g.add_argument("--num", type=int, required=True)
+    g.add_argument("--out", required=True)
+    g.add_argument("--image-size", type=int, default=K.SIM_IMAGE_SIZE)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--workers", type=int, default=1)
+    g.add_argument("--expert", nargs="*", metavar="NAME=VALUE",
+                   help="scripted-expert overrides, e.g. max_grasp_depth_m=inf "
+                        "(no grasp-depth limit, as the first demos)")
+    g.add_argument("--json", action="store_true")
+    g.set_defaults(fn=cmd_demos_generate, outputs={"out": "dir"})
+    i = dm.add_parser("info", help="summarize a demo file")
+    i.add_argument("file")
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(fn=cmd_demos_info)
+    r = dm.add_parser("replay", help="replay actions, report divergence from recorded states")
+    r.add_argument("file")
+    r.add_argument("--tol", type=float, default=1e-6, help="max |state error| for a demo to count as reproduced")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(fn=cmd_demos_replay)
+
+    x = sub.add_parser("extract", help="cut grasp and place clips out of full demos (Sec. III-B)")
+    x.add_argument("--demos", nargs="+", required=True, help="LIBERO-layout HDF5 demo files")
+    x.add_argument("--out", required=True)
+    add_config_flags(x, ExtractionConfig, only=("r_o", "r_b"))
+    x.add_argument("--json", action="store_true")
+    x.set_defaults(fn=cmd_extract, outputs={"out": "dir"})

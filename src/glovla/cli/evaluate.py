@@ -1,0 +1,209 @@
+"""``glovla eval`` (the paper's protocol, Sec. IV-A), ``glovla report`` and ``glovla rollout``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from glovla.cli.common import EXIT_EPISODE_ERRORS, add_run_flags, check_scene, run_config, scenes_arg
+from glovla.cli.flags import parse_overrides, print_json
+from glovla.constants import GLOVLA, METHODS
+from glovla.policies.factory import image_size_for, spec_help
+from glovla.sim.render import DEFAULT_PROFILE, PROFILES
+from glovla.sim.scene import is_clean
+
+
+def transport_overrides(items) -> dict:
+    """``--transport`` overrides of :class:`~glovla.control.transport.TransportConfig`."""
+    from glovla.control.transport import TransportConfig
+
+    return parse_overrides(TransportConfig, "--transport", items)
+
+
+def coverage_ok(args, policies: dict, transport: dict) -> bool:
+    """Eq. 12 for GloVLA's local policies: warn on stderr; False (refuse) only with --strict."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation import coverage
+
+    found = coverage.check(policies, TransportConfig(**transport), eta=args.eta)
+    bad = [c for c in found if c.covered is False]
+    for c in bad:
+        print(f"glovla: warning: {c.message()}", file=sys.stderr)
+    if args.strict:
+        for c in found:
+            if c.covered is None:
+                print(f"glovla: note: {c.message()}", file=sys.stderr)
+        if bad:
+            print("glovla: error: Eq. 12 coverage fails under --strict (train on clips with larger radii, "
+                  "or lower epsilon / the handoff offsets)", file=sys.stderr)
+            return False
+    return True
+
+
+def cmd_eval(args) -> int:
+    from glovla.evaluation.protocol import evaluate, plan, summarize
+    from glovla.io import write_json_atomic
+    from glovla.policies.factory import parse_spec
+
+    if len(args.method) != len(args.policy) or len(set(args.method)) != len(args.method):
+        raise ValueError(f"--method and --policy pair up: got methods {args.method} and {len(args.policy)} "
+                         f"policies (e.g. --method glovla fullvla --policy ckpt:DIR ckpt:DIR/full)")
+    for method, spec in zip(args.method, args.policy):
+        parse_spec(method, spec)  # fail fast on a bad spec
+    run = run_config(args)
+    scenes = scenes_arg(args.suite, args.scenes)
+    tasks = run.task_list()
+    transport = transport_overrides(args.transport)
+    if GLOVLA in args.method:
+        local = parse_spec(GLOVLA, args.policy[args.method.index(GLOVLA)])
+        if not coverage_ok(args, local, transport):
+            return 2
+    jobs = []  # several methods in one call share each (task, scene) build of a worker
+    for method, spec in zip(args.method, args.policy):
+        size = image_size_for(method, spec, args.image_size)
+        jobs += plan(tasks, args.runs, run.episodes, method, spec, run.seed, size,
+                     scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption,
+                     render_profile=args.render_profile)
+    records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
+                       backend=args.backend, address=args.address)
+    summary = summarize(records)
+    write_json_atomic(Path(run.out) / "summary.json", summary)
+    errs = [r for r in records if r.get("error")]
+    if args.json:
+        print_json(summary)
+        return EXIT_EPISODE_ERRORS if errs else 0
+    print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} "
+          f"{'episodes':>9} {'errors':>7} {'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
+    fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
+    for r in summary["rows"]:
+        sd = f" ± {r['success_std']:.1f}" if r["success_std"] is not None else ""
+        ms = f"{r['success_mean']:.1f}{sd}" if r["success_mean"] is not None else "-"
+        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} "
+              f"{r['errors']:>7} {fmt(r['queries_per_episode'], '.1f'):>11} {fmt(r['policy_time_s'], '.2f'):>12} "
+              f"{fmt(r['wall_s'], '.1f'):>10}")
+    if errs:
+        print(f"{len(errs)} episodes ended in an error (retried on the next run of this command); "
+              f"first: {errs[0]['error']}")
+    print(f"records -> {Path(run.out) / 'records.jsonl'}")
+    if errs:
+        print(f"glovla: {len(errs)} of {len(jobs)} episodes ended in an error (exit {EXIT_EPISODE_ERRORS})",
+              file=sys.stderr)
+        return EXIT_EPISODE_ERRORS
+    return 0
+
+
+def cmd_report(args) -> int:
+    from glovla.evaluation.report import write_report
+    from glovla.evaluation.tables import to_markdown
+
+    tables = write_report(args.dirs, args.out)
+    if args.json:
+        print_json(tables)
+        return 0
+    for t in tables.values():
+        print(to_markdown(t))
+    print(f"tables (.md, .csv, .tex) and plots -> {args.out}")
+    print(f"report -> {Path(args.out) / 'report.html'}")
+    return 0
+
+
+def cmd_rollout(args) -> int:
+    """One episode with any policy spec; prints its record, optionally saves the agentview video."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.expert.rollout import episode_seed
+    from glovla.policies.factory import make_policies, parse_spec
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig, get_task
+
+    parse_spec(args.method, args.policy)
+    task = get_task(args.task)
+    scene = None if is_clean(args.scene) else args.scene
+    check_scene(scene)
+    size = image_size_for(args.method, args.policy, args.image_size)
+    seed = episode_seed(args.seed, task.index, args.init)
+    cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**transport_overrides(args.transport)),
+                        record_video=bool(args.video))
+    with simulator(SimConfig(image_size=size)) as sim:
+        policies = make_policies(args.method, args.policy, sim, seed=seed)
+        rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
+    frames = rec.pop("video", None)
+    if args.video and frames is not None and len(frames):
+        from glovla.evaluation.video import write_gif
+
+        rec["video"] = str(write_gif(frames, args.video, fps=args.fps))
+    if args.json:
+        print_json(rec)
+        return 0 if not rec["error"] else 1
+    outcome = "success" if rec["success"] else ("ERROR" if rec["error"] else "failure")
+    print(f"{args.method} {task.short_name} init {args.init} scene {scene or 'clean'}: {outcome} "
+          f"in {rec['steps']} steps, {rec['policy_queries']} policy queries, "
+          f"{rec['policy_time_s']:.2f} s in the policy, {rec['wall_s']:.1f} s wall")
+    if rec["steps_per_mode"]:
+        print("steps per mode:", rec["steps_per_mode"])
+    if rec["error"]:
+        print(rec["error"])
+    if rec.get("video"):
+        print(f"video -> {rec['video']}")
+    return 0 if not rec["error"] else 1
+
+
+TRANSPORT_HELP = "transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150"
+
+
+def register(sub) -> None:
+    ev = sub.add_parser("eval", help="evaluate FullVLA or GloVLA with the paper's protocol (runs x episodes)")
+    ev.add_argument("--backend", default="local", choices=["local", "ray"],
+                    help="local spawned workers, or Ray (run it inside `unshare -n` or on your own cluster)")
+    ev.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
+    ev.add_argument("--videos", type=int, default=0, metavar="K",
+                    help="save an agentview GIF of the first K init states per task and scene (for the report)")
+    ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
+    ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
+                    "or 'clean' (default with --suite libero_challenge: all 50)")
+    ev.add_argument("--method", nargs="+", choices=list(METHODS), required=True,
+                    help="one or both; with both, --policy takes one spec each, in the same order")
+    ev.add_argument("--policy", nargs="+", required=True,
+                    help=f"one per --method: {spec_help()}, or grasp=SPEC,place=SPEC")
+    add_run_flags(ev, required=("out",), help={"episodes": "episodes per run (init states, see --first-run)"})
+    ev.add_argument("--runs", type=int, default=5)
+    ev.add_argument("--first-run", type=int, default=0, metavar="R",
+                    help="start at run R (run r uses init states episodes*r .. episodes*r + episodes - 1)")
+    ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
+    ev.add_argument("--transport", nargs="*", metavar="NAME=VALUE", help=TRANSPORT_HELP)
+    ev.add_argument("--corruption", default=None, metavar="NAME",
+                    help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
+                         "blur, noise, occlusion, shift): a validation set for training recipes that is not "
+                         "LIBERO-Challenge")
+    ev.add_argument("--render-profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES),
+                    help="how camera frames are drawn: faithful (default; robosuite's pixels with less work), "
+                         "reference (robosuite's renderer) or fast (no anti-aliasing: other pixels; its "
+                         "episodes are kept apart in the tables as policy '...|render=fast')")
+    ev.add_argument("--eta", type=float, default=0.0, metavar="M",
+                    help="bound on the center estimate's error for the Eq. 12 coverage check, m "
+                         "(default 0: the simulator's centers are exact)")
+    ev.add_argument("--strict", action="store_true",
+                    help="refuse to run GloVLA when Eq. 12 shows handoffs outside the local policies' "
+                         "clip regions")
+    ev.add_argument("--json", action="store_true")
+    ev.set_defaults(fn=cmd_eval, outputs={"out": "dir"})
+
+    rp = sub.add_parser("report", help="tables from episode records alone (Markdown, CSV, LaTeX)")
+    rp.add_argument("dirs", nargs="+", help="glovla eval output directories")
+    rp.add_argument("--out", required=True)
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(fn=cmd_report, outputs={"out": "dir"})
+
+    ro = sub.add_parser("rollout", help="one episode with any policy spec (record as JSON, optional GIF)")
+    ro.add_argument("--method", required=True, choices=list(METHODS))
+    ro.add_argument("--policy", required=True, help=f"{spec_help()}, or grasp=SPEC,place=SPEC")
+    ro.add_argument("--task", required=True)
+    ro.add_argument("--init", type=int, default=0, help="official init state index")
+    ro.add_argument("--scene", help="LIBERO-Challenge scene id or a scene file (FILE.json; default: clean)")
+    ro.add_argument("--seed", type=int, default=0)
+    ro.add_argument("--image-size", type=int, default=None)
+    ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE", help=TRANSPORT_HELP)
+    ro.add_argument("--video", help="write the agentview frames to this GIF")
+    ro.add_argument("--fps", type=int, default=20)
+    ro.add_argument("--json", action="store_true")
+    ro.set_defaults(fn=cmd_rollout, outputs={"video": "file"})

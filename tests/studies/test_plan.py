@@ -1,0 +1,77 @@
+"""Study plans: cells, steps and costs of the three studies, and Eq. 12's prediction per offset."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from glovla.studies.plan import CONDITIONS, StudyConfig, build, describe
+
+SHIPPED = Path(__file__).resolve().parents[2] / "src/glovla/assets/policies/libero_object"
+
+
+def test_offsets_plan_has_one_shared_base_and_the_papers_levels():
+    plan = build(StudyConfig(study="offsets", policy=f"ckpt:{SHIPPED}"))
+    assert plan.steps == ()  # evaluation only
+    assert len(plan.cells) == 4 * 8 + 1
+    over = {(c.label["param"], c.label["level"]): dict(c.transport) for c in plan.cells}
+    assert over[("base", 0)] == {}
+    assert over[("rho_o", -8)] == {"rho_o": (-0.04, 0.0)}  # along x, lambda = 5 mm
+    assert over[("rho_b", 16)] == {"rho_b": (0.16, 0.0)}  # lambda = 1 cm
+    assert over[("z_g", -16)] == {"z_g": 0.04} and over[("z_p", 2)] == {"z_p": 0.19}
+    assert build(StudyConfig(study="offsets", policy="oracle", axis="y")).cells[0].transport == {"rho_o": (0.0, -0.04)}
+    assert plan.episodes == 33 * len(CONDITIONS) * 10
+    assert plan.cost_s(2) == pytest.approx(plan.cost_s(1) / 2)
+
+
+def test_radius_and_data_efficiency_plans_train_what_each_cell_needs():
+    radius = build(StudyConfig(study="radius", demos="d.hdf5"))
+    kinds = [s.kind for s in radius.steps]
+    assert kinds.count("extract") == 8 and kinds.count("train") == 16 and "demos" not in kinds  # a given file
+    ext = {s.dir: s.args for s in radius.steps if s.kind == "extract"}
+    assert ext["clips/ro10-rb25"] == {"demos": "d.hdf5", "r_o": 0.1, "r_b": 0.25}
+    de = build(StudyConfig(study="data-efficiency"))
+    assert [s.kind for s in de.steps][:1] == ["demos"]  # recorded by the expert
+    assert [s.args["num"] for s in de.steps if s.kind == "subset"] == [10, 30, 50]
+    assert [(c.label["demos"], c.method) for c in de.cells] == [
+        (n, m) for n in (10, 30, 50) for m in ("fullvla", "glovla")]
+    assert "estimated total" in describe(de, 2)
+
+
+def test_selections_and_bad_settings_are_refused():
+    tiny = build(StudyConfig(study="offsets", policy="oracle", params=("z_g",), levels=(0, 16), conditions=("clean",)))
+    assert [c.key() for c in tiny.cells] == ["param=base,level=0|glovla", "param=z_g,level=16|glovla"]
+    with pytest.raises(ValueError, match="leaves no cell"):
+        build(StudyConfig(study="offsets", policy="oracle", levels=(3,)))
+    with pytest.raises(ValueError, match="needs --policy"):
+        build(StudyConfig(study="offsets"))
+    with pytest.raises(ValueError, match="unknown offset parameters"):
+        StudyConfig(study="offsets", params=("yaw",))
+    with pytest.raises(ValueError, match="expected R_O,R_B"):
+        StudyConfig(study="radius", pairs=("10",))
+    with pytest.raises(ValueError, match="takes the first 50 demos"):
+        StudyConfig(study="data-efficiency", num_demos=20)
+    with pytest.raises(ValueError, match="unknown study"):
+        StudyConfig(study="speed")
+
+
+def test_eq12_predicts_which_offsets_leave_the_shipped_clips(tmp_path):
+    """Shipped radii r_o = 0.20 m, r_b = 0.30 m, epsilon = 0.01 m: z_g + 16 lambda = 0.20 m puts
+    the grasp handoff 0.21 m from the center, outside; z_g + 8 lambda (0.16 m) and every rho_o
+    level stay inside; every place-side level (|delta_b| <= 0.26 m) stays inside."""
+    import json
+    from dataclasses import asdict
+
+    from glovla.studies.tables import load_plan, offsets_tables
+
+    plan = build(StudyConfig(study="offsets", policy=f"ckpt:{SHIPPED}"))
+    (tmp_path / "study.json").write_text(json.dumps(plan.to_dict()))
+    assert asdict(load_plan(tmp_path).config) == asdict(plan.config)
+    tables = offsets_tables(load_plan(tmp_path), {}, tmp_path)
+    pred = {(name, row[0]): row[2] for name, t in tables.items() for row in t["rows"]}
+    assert pred[("study_offsets_z_g", "+16 λ")] == "outside"
+    assert pred[("study_offsets_z_g", "+8 λ")] == "covered"
+    assert {v for (n, _), v in pred.items() if n == "study_offsets_rho_o"} == {"covered"}
+    assert {v for (n, _), v in pred.items() if n in ("study_offsets_rho_b", "study_offsets_z_p")} == {"covered"}
+    assert tables["study_offsets_z_g"]["rows"][0][3] == "-"  # no records yet
