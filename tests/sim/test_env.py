@@ -103,3 +103,41 @@ def test_robosuite_observables_off_leave_the_dynamics_and_frames_unchanged(sim):
         a, b = on.observe(pixels=True), sim.observe(pixels=True)
         for key in (K.IMAGE, K.WRIST_IMAGE, K.STATE, K.OBJECT_CENTER):
             np.testing.assert_array_equal(a[key], b[key])
+
+
+def test_skipping_the_controllers_duplicate_forward_leaves_every_state_bit_identical(sim):
+    """robosuite's OSC controller recomputes mj_forward on the state the environment has just
+    forwarded; skipping it (the default) changes no state, across a reset too, and saves one
+    mj_forward per physics substep."""
+    import mujoco
+
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+
+    assert not sim.config.duplicate_forward
+    calls = {"n": 0}
+    real = mujoco.mj_forward
+
+    def counting(m, d):
+        calls["n"] += 1
+        return real(m, d)
+
+    with simulator(SimConfig(image_size=64, duplicate_forward=True)) as twice:
+        for init in (3, 4):  # a second reset: the controller is given the proxy again
+            twice.reset("butter", init)
+            sim.reset("butter", init)
+            rng = np.random.default_rng(init)
+            counts = {}
+            for i in range(30):
+                a = np.r_[0.8 * rng.uniform(-1, 1, 6), [1.0 if i > 15 else -1.0]]
+                for name, s in (("twice", twice), ("once", sim)):
+                    calls["n"] = 0
+                    mujoco.mj_forward = counting
+                    try:
+                        s.step(a)
+                    finally:
+                        mujoco.mj_forward = real
+                    counts[name] = calls["n"]
+                np.testing.assert_array_equal(twice.get_state(), sim.get_state(), err_msg=f"init {init} step {i}")
+            substeps = 25  # 500 Hz physics, 20 Hz control
+            assert counts["twice"] - counts["once"] == substeps, counts

@@ -75,6 +75,12 @@ class SimConfig:
             step, ``benchmarks/step_profile.py --observables``). :meth:`LiberoSim.observe`
             reads the simulator itself and never uses them, and they do not touch the dynamics,
             so they are off by default.
+        duplicate_forward: let robosuite's OSC controller run its own ``mj_forward`` at each
+            physics substep. Each substep of robosuite's ``step`` runs ``mj_forward``, then the
+            controller's update, which runs ``mj_forward`` again on the same state (the controller
+            sets ``ctrl`` only after reading), so the second call recomputes the same values; off
+            by default, it is skipped (:class:`_ForwardOnce`; states bit-identical,
+            ``tests/sim/test_env.py``; ``benchmarks/forward_once.py``).
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
@@ -82,11 +88,67 @@ class SimConfig:
     wrist_camera: str = "robot0_eye_in_hand"
     render_profile: str = DEFAULT_PROFILE
     robosuite_observables: bool = False
+    duplicate_forward: bool = False
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
             raise ValueError(f"image_size must be in [16, 1024] pixels, got {self.image_size}")
         render_profile(self.render_profile)  # ValueError naming the choices
+
+
+class _ForwardOnce:
+    """The ``sim`` robosuite's arm controller sees: its ``forward()`` does nothing when the
+    environment's step has just run ``mj_forward`` on the same state, else calls through.
+
+    Within one physics substep of robosuite's ``step``: ``sim.forward()``; the controller's
+    ``update()``, which calls ``sim.forward()`` again before anything changed; ``ctrl`` set;
+    ``sim.step()``. :meth:`install` wraps the environment's ``step`` (arming), its ``sim.forward``
+    (marking the state fresh while armed) and ``sim.step`` (the state changes), so only a forward
+    directly after the environment's own, inside ``step``, is skipped. Outside ``step`` (resets,
+    ``set_state``) every forward runs. Everything else is the real ``MjSim``'s.
+    """
+
+    def __init__(self, sim):
+        self._sim = sim
+        self.armed = False
+        self.fresh = False
+
+    def forward(self):
+        if self.fresh:
+            self.fresh = False
+            return
+        self._sim.forward()
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+    @classmethod
+    def install(cls, inner) -> _ForwardOnce:
+        """Give ``inner``'s arm controllers the proxy and wrap its step; returns the proxy."""
+        sim = inner.sim
+        proxy = cls(sim)
+        real_forward, real_sim_step, real_env_step = sim.forward, sim.step, inner.step
+
+        def forward():
+            real_forward()
+            proxy.fresh = proxy.armed
+
+        def sim_step(*args, **kwargs):
+            proxy.fresh = False
+            return real_sim_step(*args, **kwargs)
+
+        def env_step(action):
+            for robot in inner.robots:  # a reset may have made a new controller
+                if robot.controller.sim is not proxy:
+                    robot.controller.sim = proxy
+            proxy.armed = True
+            try:
+                return real_env_step(action)
+            finally:
+                proxy.armed = proxy.fresh = False
+
+        sim.forward, sim.step, inner.step = forward, sim_step, env_step
+        return proxy
 
 
 def _write_scene_bddl(scene, source_path: str) -> str:
@@ -220,6 +282,8 @@ class LiberoSim:
             # robosuite calls this after each substep; with every observable disabled it would
             # only loop over them doing nothing
             inner._update_observables = lambda force=False: None
+        if not self.config.duplicate_forward:
+            _ForwardOnce.install(inner)
         self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
         self._object_box = BodyBox(inner.sim.model, inner.obj_body_id[task.object_name])
         self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
