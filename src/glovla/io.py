@@ -31,13 +31,16 @@ class OutputError(UserError, OSError):
 
 def _output_error(path: Path, exc: BaseException, parent: Path) -> OutputError | None:
     """The :class:`OutputError` for a failed write of ``path``, or None if the location is not at fault."""
-    reason = _FULL.get(getattr(exc, "errno", None))
+    code = getattr(exc, "errno", None)
+    reason = _FULL.get(code)
     if reason is None:
+        if code is not None:  # an OSError for another reason: not the location's capacity
+            return None
         try:  # writers that wrap the OSError (safetensors, HDF5): ask the file system
             st = os.statvfs(parent)
         except OSError:
             return None
-        if st.f_bavail > 0:
+        if st.f_blocks == 0 or st.f_bavail > 0:  # a file system without blocks (/proc) is not "full"
             return None
         reason = _FULL[errno.ENOSPC]
     return OutputError(f"cannot write {path}: {reason} (free some space there or write somewhere else; "

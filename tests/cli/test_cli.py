@@ -227,3 +227,18 @@ def test_a_bug_keeps_its_traceback(monkeypatch):
     monkeypatch.setattr(glovla.cli.tasks, "cmd_tasks", broken)
     with pytest.raises(RuntimeError, match="internal bug"):
         main(["tasks"])
+
+
+@pytest.mark.faults
+@pytest.mark.skipif(not __import__("os").path.isdir("/proc/self"), reason="needs Linux's /proc")
+@pytest.mark.parametrize("argv, flag", [
+    (["challenge", "render", "--task", "butter", "--scene", "clean", "--out", "/proc/x.png"], "--out /proc/x.png"),
+    (["rollout", "--method", "glovla", "--policy", "oracle", "--task", "butter", "--video", "/proc/x.gif"],
+     "--video /proc/x.gif"),
+])
+def test_an_output_on_a_file_system_that_takes_no_files_is_refused_before_the_work(argv, flag, capsys):
+    """/proc passes os.access as root but takes no new files: refused up front, not after the
+    episode or the render (whose result would be lost), and not called a full disk."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{flag}: cannot create files in /proc" in err and "no space" not in err

@@ -20,6 +20,7 @@ import inspect
 import json
 import os
 import re
+import tempfile
 import types
 import typing
 from collections.abc import Iterable, Mapping
@@ -242,3 +243,9 @@ def check_outputs(args) -> None:
         if not os.access(base, os.W_OK):
             raise PermissionError(f"{flag} {value}: {base} is not writable (read-only file system or no "
                                   f"permission); write somewhere else")
+        try:  # what os.access cannot tell: a file system that takes no files (/proc, a full disk's inodes)
+            with tempfile.TemporaryFile(dir=base):
+                pass
+        except OSError as exc:
+            raise PermissionError(f"{flag} {value}: cannot create files in {base} ({exc.strerror or exc}); "
+                                  f"write somewhere else") from None
