@@ -37,7 +37,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("glovla.evaluation",),
     # 8 reports, tools and entry points
     ("glovla.evaluation.tables", "glovla.evaluation.plots", "glovla.evaluation.html", "glovla.evaluation.report",
-     "glovla.tools", "glovla.studies", "glovla.mainjob", "glovla.cli"),
+     "glovla.tools", "glovla.studies", "glovla.envs", "glovla.mainjob", "glovla.cli"),
 )
 
 

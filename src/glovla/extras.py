@@ -7,7 +7,7 @@ import importlib
 from glovla.errors import MissingExtraError
 
 _EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
-           "lerobot": "lerobot", "ray": "ray"}
+           "lerobot": "lerobot", "ray": "ray", "gymnasium": "gym"}
 
 
 def require(module: str):
