@@ -7,7 +7,8 @@ import importlib
 from glovla.errors import MissingExtraError
 
 _EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
-           "lerobot": "lerobot", "ray": "ray", "gymnasium": "gym"}
+           "lerobot": "lerobot", "ray": "ray", "gymnasium": "gym",
+           "imageio_ffmpeg": "video"}
 
 
 def require(module: str):

@@ -13,12 +13,12 @@ import pytest
 
 from glovla.evaluation.protocol import RecordStore
 from glovla.evaluation.report import write_report
-from glovla.evaluation.video import write_gif
+from glovla.evaluation.video import write_video
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def _records(tmp_path):
+def _records(tmp_path, fmt="gif"):
     d = tmp_path / "eval"
     store = RecordStore(d)
     rng = np.random.default_rng(0)
@@ -32,8 +32,8 @@ def _records(tmp_path):
                 if init == 0:
                     frames = np.zeros((4, 32, 32, 3), np.uint8)
                     frames[:, :, :, 2 if method == "glovla" else 0] = np.arange(4)[:, None, None] * 60
-                    rec["video"] = f"videos/{method}/{scene or 'clean'}/ketchup_00.gif"
-                    write_gif(frames, d / rec["video"])
+                    rec["video"] = f"videos/{method}/{scene or 'clean'}/ketchup_00.{fmt}"
+                    write_video(frames, d / rec["video"])
                 store.append(rec)
     return d
 
@@ -59,8 +59,29 @@ def test_report_opens_in_headless_chromium(tmp_path):
         capture_output=True, text=True, timeout=120,
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) broken=(\d+)"', out.stdout)
+    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)"', out.stdout)
     assert m, "the report's load script did not run"
     tables, images, broken = map(int, m.groups())
     assert (tables, images, broken) == (5, 3 + 8, 0)
     assert "FullVLA" in out.stdout and "GloVLA" in out.stdout
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium not installed (apt-get install chromium)")
+def test_mp4_episode_videos_play_in_headless_chromium(tmp_path):
+    """MP4 (H.264) pairs embed as <video> and decode in the browser; the GIF path stays as it was."""
+    pytest.importorskip("imageio_ffmpeg")
+    d = _records(tmp_path, fmt="mp4")
+    write_report([d], tmp_path / "rep")
+    page = (tmp_path / "rep" / "report.html").read_text()
+    assert page.count("data:video/mp4;base64,") == 8 and "data:image/gif" not in page
+    url = (tmp_path / "rep" / "report.html").resolve().as_uri()
+    out = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--autoplay-policy="
+         "no-user-gesture-required", "--virtual-time-budget=10000", f"--user-data-dir={tmp_path / 'profile'}",
+         "--dump-dom", url],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=(\d+) broken=(\d+)"', out.stdout)
+    assert m, "the report's load script did not run (or a video never loaded)"
+    assert tuple(map(int, m.groups())) == (5, 3, 8, 0)

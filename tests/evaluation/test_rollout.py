@@ -56,3 +56,14 @@ def test_rollout_against_a_dead_server_is_an_error_not_a_hang(capsys):
     rec = json.loads(capsys.readouterr().out)
     assert rc == 1 and rec["success"] is False
     assert "PolicyConnectionError" in rec["error"]
+
+
+@pytest.mark.sim
+def test_eval_records_mp4_videos_when_asked(tmp_path, capsys):
+    pytest.importorskip("imageio_ffmpeg")
+    assert main(["eval", "--method", "glovla", "--policy", "oracle", "--tasks", "ketchup", "--runs", "1",
+                 "--episodes", "1", "--image-size", "64", "--videos", "1", "--video-format", "mp4",
+                 "--out", str(tmp_path), "--json"]) == 0
+    rec = json.loads((tmp_path / "records.jsonl").read_text().splitlines()[0])
+    assert rec["video"] == "videos/glovla/clean/ketchup_00.mp4"
+    assert (tmp_path / rec["video"]).read_bytes()[4:8] == b"ftyp"  # an MP4 container

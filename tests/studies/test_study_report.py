@@ -50,7 +50,7 @@ def test_the_study_section_renders_in_headless_chromium(tmp_path):
                           f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", url],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
-    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) broken=(\d+)"', out.stdout)
+    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)"', out.stdout)
     assert m, "the report's load script did not run"
     tables, images, broken = map(int, m.groups())
     assert (tables, images, broken) == (6, 4, 0)  # Tables I-III, cost, failures, the study

@@ -65,7 +65,7 @@ def cmd_eval(args) -> int:
                      scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption,
                      render_profile=args.render_profile)
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
-                       backend=args.backend, address=args.address)
+                       backend=args.backend, address=args.address, video_format=args.video_format)
     summary = summarize(records)
     write_json_atomic(Path(run.out) / "summary.json", summary)
     errs = [r for r in records if r.get("error")]
@@ -129,9 +129,9 @@ def cmd_rollout(args) -> int:
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
     frames = rec.pop("video", None)
     if args.video and frames is not None and len(frames):
-        from glovla.evaluation.video import write_gif
+        from glovla.evaluation.video import write_video
 
-        rec["video"] = str(write_gif(frames, args.video, fps=args.fps))
+        rec["video"] = str(write_video(frames, args.video, fps=args.fps))
     if args.json:
         print_json(rec)
         return 0 if not rec["error"] else 1
@@ -157,7 +157,9 @@ def register(sub) -> None:
                     help="local spawned workers, or Ray (run it inside `unshare -n` or on your own cluster)")
     ev.add_argument("--address", help="Ray cluster address (default: start a local Ray instance)")
     ev.add_argument("--videos", type=int, default=0, metavar="K",
-                    help="save an agentview GIF of the first K init states per task and scene (for the report)")
+                    help="save an agentview video of the first K init states per task and scene (for the report)")
+    ev.add_argument("--video-format", default="gif", choices=["gif", "mp4"],
+                    help="gif (Pillow) or mp4 (H.264; extra 'video': pip install 'glovla[video]')")
     ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50)")
@@ -203,7 +205,7 @@ def register(sub) -> None:
     ro.add_argument("--seed", type=int, default=0)
     ro.add_argument("--image-size", type=int, default=None)
     ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE", help=TRANSPORT_HELP)
-    ro.add_argument("--video", help="write the agentview frames to this GIF")
+    ro.add_argument("--video", help="write the agentview frames to this video (.mp4: extra 'video'; or .gif)")
     ro.add_argument("--fps", type=int, default=20)
     ro.add_argument("--json", action="store_true")
     ro.set_defaults(fn=cmd_rollout, outputs={"video": "file"})

@@ -1,8 +1,9 @@
 """A self-contained HTML report: tables, plots and episode videos (FullVLA | GloVLA) in one file.
 
-Images and GIFs are embedded as data URIs, so the file can be mailed or archived alone. On load,
-a few lines of script write what the browser decoded into ``<body data-loaded="...">`` (tables,
-images, images that failed to decode), which the report's browser test reads.
+Images, GIFs and MP4s are embedded as data URIs, so the file can be mailed or archived alone. Once
+the page and its videos have loaded, a few lines of script write what the browser decoded into
+``<body data-loaded="...">`` (tables, images, videos, those that failed to decode), which the
+report's browser tests read.
 """
 
 from __future__ import annotations
@@ -23,22 +24,40 @@ th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: center; }
 th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
 figure { display: inline-block; margin: 0.4em; text-align: center; font-size: 0.8em; }
 .pair { display: inline-flex; gap: 4px; border: 1px solid #ddd; padding: 4px; margin: 4px; }
-.pair img { width: 192px; image-rendering: pixelated; }
+.pair img, .pair video { width: 192px; image-rendering: pixelated; }
 .ok { color: #2e7d32; } .fail { color: #c62828; } img.plot { max-width: 100%; }
 """
 
 _SCRIPT = """
 window.addEventListener('load', function () {
   var imgs = Array.from(document.images);
+  var vids = Array.from(document.querySelectorAll('video'));
   var broken = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); }).length;
-  document.body.dataset.loaded = 'tables=' + document.querySelectorAll('table').length +
-      ' images=' + imgs.length + ' broken=' + broken;
+  Promise.all(vids.map(function (v) {
+    return new Promise(function (done) {
+      if (v.readyState >= 2) { done(true); return; }
+      v.addEventListener('loadeddata', function () { done(true); });
+      v.addEventListener('error', function () { done(false); });
+    });
+  })).then(function (ok) {
+    var badVideos = ok.filter(function (x) { return !x; }).length;
+    document.body.dataset.loaded = 'tables=' + document.querySelectorAll('table').length +
+        ' images=' + imgs.length + ' videos=' + vids.length + ' broken=' + (broken + badVideos);
+  });
 });
 """
 
 
 def _data_uri(path: Path, mime: str) -> str:
     return f"data:{mime};base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
+
+
+def _media(path: Path, alt: str) -> str:
+    """An episode video as an ``<img>`` (GIF) or a looping, muted ``<video>`` (MP4)."""
+    if Path(path).suffix.lower() == ".mp4":
+        return (f"<video autoplay loop muted playsinline title='{html.escape(alt)}' "
+                f"src='{_data_uri(path, 'video/mp4')}'></video>")
+    return f"<img alt='{html.escape(alt)}' src='{_data_uri(path, 'image/gif')}'>"
 
 
 def _cell(text: str) -> str:
@@ -53,7 +72,7 @@ def table_html(t: dict) -> str:
 
 
 def video_pairs(records: list[dict], roots: dict[int, Path], limit: int = 12) -> list[dict]:
-    """Episodes with a GIF for both methods, matched by (scene, task, init state)."""
+    """Episodes with a video for both methods, matched by (scene, task, init state)."""
     by: dict[tuple, dict] = {}
     for r in records:
         if r.get("video") and not r.get("error"):
@@ -91,7 +110,7 @@ def write_html(out, tables: dict, plots: list[Path], pairs: list[dict], sources:
         figs = []
         for m in (FULLVLA, GLOVLA):
             ok = pr[m]["success"]
-            figs.append(f"<figure><img alt='{m} {scene} {task} {init}' src='{_data_uri(pr[m]['path'], 'image/gif')}'>"
+            figs.append(f"<figure>{_media(pr[m]['path'], f'{m} {scene} {task} {init}')}"
                         f"<figcaption>{METHOD_LABEL[m]}: <span class='{'ok' if ok else 'fail'}'>"
                         f"{'success' if ok else 'failure'}</span></figcaption></figure>")
         parts.append(f"<div class='pair'><div><b>{html.escape(scene)}</b> / {html.escape(task)} / init {init}"

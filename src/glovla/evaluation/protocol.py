@@ -189,9 +189,9 @@ def eval_job(job: dict) -> dict:
                       seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
     frames = rec.pop("video", None)
     if video and frames is not None and len(frames):
-        from glovla.evaluation.video import write_gif
+        from glovla.evaluation.video import write_video
 
-        write_gif(frames, Path(job["out_dir"]) / video, fps=20, every=2)
+        write_video(frames, Path(job["out_dir"]) / video, fps=20, every=2)
         rec["video"] = video
     rec["transport"] = job.get("transport", {})
     rec["transport_config"] = job["transport_config"]
@@ -204,20 +204,25 @@ def eval_job(job: dict) -> dict:
     return rec
 
 
-def video_path(job: dict) -> str:
-    """Where an episode's GIF goes, relative to the output directory."""
+def video_path(job: dict, video_format: str = "gif") -> str:
+    """Where an episode's video (``gif`` or ``mp4``) goes, relative to the output directory."""
+    from glovla.evaluation.video import FORMATS
+
+    if video_format not in FORMATS:
+        raise ValueError(f"video format must be one of {FORMATS}, got {video_format!r}")
     scene = job["scene"] or CLEAN_SCENE
     if is_scene_file(scene):
         scene = Path(scene).stem  # a user's scene file: its id, not its path
-    return f"videos/{job['method']}/{scene}/{job['task']}_{int(job['init_index']):02d}.gif"
+    return f"videos/{job['method']}/{scene}/{job['task']}_{int(job['init_index']):02d}.{video_format}"
 
 
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
              backend: str = "local", address: str | None = None,
-             video_tasks: Sequence[str] | None = None, max_batch: int = 20) -> list[dict]:
+             video_tasks: Sequence[str] | None = None, max_batch: int = 20, video_format: str = "gif") -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
-    ``videos``: record an agentview GIF for the first ``videos`` init states of each (task, scene);
+    ``videos``: record an agentview video (``video_format``: ``gif``, or ``mp4`` with the extra
+    ``video``) for the first ``videos`` init states of each (task, scene);
     the same init states for both methods, so a report can show them side by side.
     ``video_tasks``: only for these tasks (short names; ``None``: every task). A video costs a
     render per step.
@@ -226,17 +231,19 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     """
     store = RecordStore(out_dir)
     with store.locked():  # two evaluations into one directory would run the same episodes twice
-        return _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch)
+        return _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
+                         video_format)
 
 
-def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch):
+def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
+              video_format="gif"):
     from tqdm import tqdm
 
     done = store.latest()
     jobs = [dict(j) for j in jobs]
     for j in jobs:
         if videos and int(j["init_index"]) < videos and (video_tasks is None or j["task"] in video_tasks):
-            j["video"], j["out_dir"] = video_path(j), str(Path(out_dir))
+            j["video"], j["out_dir"] = video_path(j, video_format), str(Path(out_dir))
 
     suites = {s: suite_of(s) for s in {j["scene"] for j in jobs}}  # once per scene, not per job
 
