@@ -242,3 +242,22 @@ def test_an_output_on_a_file_system_that_takes_no_files_is_refused_before_the_wo
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert f"{flag}: cannot create files in /proc" in err and "no space" not in err
+
+
+@pytest.mark.faults
+@pytest.mark.parametrize("command", [["demos", "info"], ["demos", "replay"], ["extract", "--demos"],
+                                     ["train", "--data"]])
+def test_a_demo_without_actions_is_named_by_every_command(command, tmp_path, capsys):
+    import h5py
+    import numpy as np
+
+    path = tmp_path / "noact.hdf5"
+    with h5py.File(path, "w") as f:
+        g = f.create_group("data")
+        g.attrs["task"] = "milk"
+        demo = g.create_group("demo_0")
+        demo.create_dataset("states", data=np.zeros((5, 10)))
+    out = [] if command[0] == "demos" else ["--out", str(tmp_path / "out")]
+    assert main([*command, str(path), *out]) == 2
+    assert f"{path}: demo_0/actions: missing key" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -182,3 +182,31 @@ def test_render_profiles_in_the_plan_and_in_what_counts_as_done(tmp_path, monkey
     (tmp_path / "records.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
     evaluate(faithful, tmp_path, progress=False)
     assert calls[2:] == [("faithful", 0)]
+
+
+def test_records_made_under_other_physics_versions_are_run_again(tmp_path, monkeypatch):
+    """A record made under another mujoco / robosuite / LIBERO version is not done; one from before
+    records kept versions is (it cannot tell, and the sweeps' older records stay usable)."""
+    from glovla.evaluation import protocol
+    from glovla.evaluation.records import package_versions
+
+    calls = []
+
+    def fake_eval_job(job):
+        calls.append(job["init_index"])
+        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
+                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
+                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
+                "image_size": job["image_size"], "versions": package_versions()}
+
+    monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
+    jobs = plan(["milk"], runs=1, episodes=3, method="glovla", policy_spec="oracle", seed=0, image_size=64)
+    evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0, 1, 2] and package_versions()["mujoco"]
+    lines = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
+    lines[0]["versions"] = {**lines[0]["versions"], "mujoco": "2.3.7"}  # another simulator
+    del lines[1]["versions"]  # from before versions were recorded
+    (tmp_path / "records.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+    calls.clear()
+    evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0]

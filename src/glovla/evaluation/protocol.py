@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from glovla.constants import CLEAN_SCENE
-from glovla.evaluation.records import EpisodeRecord, read_record
+from glovla.evaluation.records import EpisodeRecord, package_versions, read_record
 from glovla.expert.rollout import episode_seed
 from glovla.io import JsonlStore
 from glovla.parallel import rss_mb, run_jobs, worker_state
@@ -199,6 +199,7 @@ def eval_job(job: dict) -> dict:
     rec["image_size"] = job["image_size"]
     rec["render_profile"] = job["render_profile"]
     rec["worker_rss_mb"] = rss_mb()
+    rec["versions"] = package_versions()
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]
     return rec
@@ -253,9 +254,15 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     def pixels(profile):  # records from before render profiles were made with robosuite's renderer
         return PIXEL_CLASS[profile or "reference"]
 
-    def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config
-        r = done.get(key(j))
-        return (r is not None and not r.get("error") and r.get("transport_config") == j["transport_config"]
+    here = package_versions()
+
+    def same_versions(r):  # records from before versions were kept count as made by these
+        return all(r["versions"].get(k, v) == v for k, v in here.items()) if r.get("versions") else True
+
+    def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config,
+        r = done.get(key(j))  # physics package versions
+        return (r is not None and not r.get("error") and same_versions(r)
+                and r.get("transport_config") == j["transport_config"]
                 and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"]
                 and pixels(r.get("render_profile")) == pixels(j["render_profile"]))
 
