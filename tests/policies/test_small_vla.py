@@ -339,3 +339,26 @@ def test_an_out_of_range_action_is_named_by_file_demo_and_step(tmp_path, capsys)
         assert main(argv) == 2
         assert "step 7, dimension 2" in capsys.readouterr().err
     assert not (tmp_path / "c").exists() and not (tmp_path / "t").exists()  # no debris of failed runs
+
+
+@pytest.mark.faults
+def test_a_kill_between_a_checkpoints_files_still_resumes_to_the_same_weights(dataset, tmp_path):
+    """The optimizer file (with the weights and the step) is the checkpoint's commit point: if a
+    kill leaves model.safetensors and train_state.json one checkpoint behind it, the resume still
+    continues from the newer step and ends where an uninterrupted run does."""
+    from safetensors.numpy import load_file
+
+    cfg = TrainConfig(steps=12, batch_size=4, horizon=4, ckpt_every=4, seed=3)
+    whole = tmp_path / "whole"
+    train([dataset], whole, cfg, progress=False)
+    cut = tmp_path / "cut"
+    train([dataset], cut, cfg, progress=False, stop_at=4)
+    older = {n: (cut / n).read_bytes() for n in ("model.safetensors", "config.json", "train_state.json")}
+    train([dataset], cut, cfg, progress=False, stop_at=8)
+    for n, b in older.items():  # as if killed right after the step-8 optimizer file was written
+        (cut / n).write_bytes(b)
+    s = train([dataset], cut, cfg, progress=False)
+    assert s["resumed_from"] == 8
+    a, b = load_file(str(whole / "model.safetensors")), load_file(str(cut / "model.safetensors"))
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)

@@ -63,30 +63,49 @@ def _fingerprint(paths, ep: Episodes) -> str:
     return h.hexdigest()[:16]
 
 
-def _save_optimizer(path: Path, opt) -> dict:
+def _save_optimizer(path: Path, opt, model, resume: dict) -> dict:
+    """Write what a resume needs in one file, atomically: the optimizer's tensors, the model's
+    weights (``model.*``) and ``resume`` (step, losses, elapsed time) as metadata. This file is the
+    commit point of a checkpoint: it is written first, so a run killed while the checkpoint's
+    other files are written resumes from a consistent step (the public ``model.safetensors`` and
+    ``train_state.json`` may lag one checkpoint behind). Returns the optimizer's param groups."""
     st = require("safetensors.torch")
     sd = opt.state_dict()
     tensors = {}
     for idx, state in sd["state"].items():
         for k, v in state.items():
             tensors[f"{idx}.{k}"] = v.detach().clone().contiguous() if torch.is_tensor(v) else torch.tensor(v)
+    for name, v in model.state_dict().items():
+        tensors[f"model.{name}"] = v.detach().clone().contiguous()
     with atomic_path(path, suffix=".safetensors.tmp") as tmp:
-        st.save_file(tensors, str(tmp))
+        st.save_file(tensors, str(tmp), metadata={"glovla_resume": json.dumps(resume)})
     return {"param_groups": sd["param_groups"]}
 
 
-def _load_optimizer(path: Path, opt, groups: dict) -> None:
+def _load_optimizer(path: Path, opt, groups: dict) -> tuple[dict | None, dict | None]:
+    """Load the optimizer state from ``path``; return the model weights and the resume metadata
+    it holds (``None, None`` for files written before they held them)."""
     st = require("safetensors.torch")
+    from safetensors import safe_open
+
     try:
         tensors = st.load_file(str(path))
+        with safe_open(str(path), framework="pt") as fh:
+            meta = fh.metadata() or {}
     except Exception as exc:  # safetensors' own error type for bad headers and short files
         raise ValueError(f"{path}: not a readable safetensors file ({exc}); delete {path.parent} to train "
                          f"from the start") from None
     state: dict = {}
+    weights = {}
     for key, v in tensors.items():
+        if key.startswith("model."):
+            weights[key[len("model."):]] = v
+            continue
         idx, k = key.split(".", 1)
         state.setdefault(int(idx), {})[k] = v
     opt.load_state_dict({"state": state, "param_groups": groups["param_groups"]})
+    resume = json.loads(meta["glovla_resume"]) if "glovla_resume" in meta else None
+    return (weights or None), resume
 
 
 def _plot_loss(path: Path, losses: list[list[float]]) -> None:
@@ -160,12 +179,15 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
         if st["fingerprint"] != fp or st["train_config"] != cfg.to_dict():
             raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
                              f"use a new --out or delete it")
-        from glovla.policies.vla.checkpoint import load_checkpoint
+        weights, resume = _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
+        if weights is None:  # written before the optimizer file held the weights
+            from glovla.policies.vla.checkpoint import load_checkpoint
 
-        loaded, _ = load_checkpoint(out)
-        model.load_state_dict(loaded.state_dict())
-        _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
+            weights = load_checkpoint(out)[0].state_dict()
+        model.load_state_dict(weights)
         start, losses, elapsed = int(st["step"]), st["losses"], float(st["elapsed_s"])
+        if resume is not None:  # the commit point: newer than train_state.json if a kill came between them
+            start, losses, elapsed = int(resume["step"]), resume["losses"], float(resume["elapsed_s"])
     tokens = torch.tensor([tokenize(s, mcfg.lang_buckets, mcfg.max_tokens) for s in ep.instructions])
     normalizer = Normalizer.from_dict(norm)
     n_params = sum(p.numel() for p in model.parameters())
@@ -176,8 +198,8 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
                 "instructions": ep.instructions, "train_config": cfg.to_dict(), "params": n_params,
                 "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
                 "elapsed_s": round(elapsed, 1)}
+        groups = _save_optimizer(out / OPTIMIZER, opt, model, {"step": step, "losses": losses, "elapsed_s": elapsed})
         save_checkpoint(out, model, norm, info)
-        groups = _save_optimizer(out / OPTIMIZER, opt)
         write_json_atomic(state_path, {"step": step, "fingerprint": fp, "train_config": cfg.to_dict(),
                                        "optimizer": groups, "losses": losses, "elapsed_s": elapsed})
         _plot_loss(out / "loss.png", losses)
