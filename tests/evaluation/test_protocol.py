@@ -113,21 +113,25 @@ def test_videos_only_for_the_named_tasks(tmp_path):
     assert not (tmp_path / "videos" / "glovla" / "clean" / "tomato_sauce_00.gif").exists()
 
 
+def _fake_eval_job(calls: list, **extra):
+    """An eval_job that records which init states ran and returns a successful record at once."""
+    def fake(job):
+        calls.append(job["init_index"])
+        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
+                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
+                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
+                "image_size": job["image_size"], **extra}
+
+    return fake
+
+
 def test_records_made_under_other_transport_defaults_are_run_again(tmp_path, monkeypatch):
     """The policy id names only the overrides; a record made when a default differed (epsilon was
     0.02 m before it became 0.01 m) must not count as done for today's config."""
     from glovla.evaluation import protocol
 
     calls = []
-
-    def fake_eval_job(job):
-        calls.append(job["init_index"])
-        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
-                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
-                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
-                "image_size": job["image_size"]}
-
-    monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
+    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls))
     jobs = plan(["milk"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=64)
     assert jobs[0]["transport_config"]["epsilon"] == 0.01 and jobs[0]["transport_config"]["rho_o"] == [0.0, 0.0]
     evaluate(jobs, tmp_path, progress=False)
@@ -191,15 +195,7 @@ def test_records_made_under_other_physics_versions_are_run_again(tmp_path, monke
     from glovla.evaluation.records import package_versions
 
     calls = []
-
-    def fake_eval_job(job):
-        calls.append(job["init_index"])
-        return {"suite": "libero_object", "scene": None, "task": job["task"], "init_index": job["init_index"],
-                "method": job["method"], "policy_id": job["policy_id"], "success": True, "error": None,
-                "run": job["run"], "transport_config": job["transport_config"], "seed": job["seed"],
-                "image_size": job["image_size"], "versions": package_versions()}
-
-    monkeypatch.setattr(protocol, "eval_job", fake_eval_job)
+    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls, versions=package_versions()))
     jobs = plan(["milk"], runs=1, episodes=3, method="glovla", policy_spec="oracle", seed=0, image_size=64)
     evaluate(jobs, tmp_path, progress=False)
     assert calls == [0, 1, 2] and package_versions()["mujoco"]
