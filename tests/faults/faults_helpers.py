@@ -29,7 +29,12 @@ needs_tmpfs = pytest.mark.skipif(not _tmpfs_available(), reason="needs `unshare 
 
 
 def glovla_cmd(*args: str) -> str:
-    return " ".join([shlex.quote(sys.executable), "-m", "glovla.cli", *map(shlex.quote, args)])
+    """A shell command line running ``glovla ARGS``; an argument starting with ``$D/`` is left for
+    the shell to expand (the full tmpfs of :func:`on_full_disk`)."""
+    def word(a: str) -> str:
+        return f'"{a}"' if a.startswith("$D/") else shlex.quote(a)
+
+    return " ".join([shlex.quote(sys.executable), "-m", "glovla.cli", *map(word, args)])
 
 
 def on_full_disk(mount: Path, script: str, timeout: int = 600) -> dict:

@@ -31,14 +31,14 @@ def demo_file(tmp_path_factory):
 
 def test_extract_onto_a_full_disk(demo_file, tmp_path):
     run = on_full_disk(tmp_path / "mnt", glovla_cmd("extract", "--demos", str(demo_file), "--out", "$D/clips")
-                       .replace("'$D/clips'", "$D/clips") + "; rc=$?; LIST; exit $rc")
+                       + "; rc=$?; LIST; exit $rc")
     _assert_clean_failure(run, f"{tmp_path}/mnt/clips/")
     assert listing(run["stdout"]) == []  # not even the output directory stays
 
 
 def test_train_onto_a_full_disk(demo_file, tmp_path):
-    cmd = glovla_cmd("train", "--data", str(demo_file), "--out", "CKPT", "--steps", "2", "--batch-size", "4",
-                     "--threads", "1", "--json").replace("CKPT", "$D/ckpt")
+    cmd = glovla_cmd("train", "--data", str(demo_file), "--out", "$D/ckpt", "--steps", "2", "--batch-size", "4",
+                     "--threads", "1", "--json")
     run = on_full_disk(tmp_path / "mnt", cmd + "; rc=$?; LIST; exit $rc")
     _assert_clean_failure(run, f"{tmp_path}/mnt/ckpt/")
     _no_temporaries(listing(run["stdout"]))
@@ -48,7 +48,7 @@ def test_train_onto_a_full_disk(demo_file, tmp_path):
 def test_eval_onto_a_full_disk_loses_no_episode(tmp_path):
     """The record cannot be written: rc 2; with space again, the rerun records the episode once."""
     cmd = glovla_cmd("eval", "--method", "glovla", "--policy", "oracle", "--tasks", "ketchup", "--runs", "1",
-                     "--episodes", "1", "--out", "OUT").replace("OUT", "$D/ev")
+                     "--episodes", "1", "--out", "$D/ev")
     run = on_full_disk(tmp_path / "mnt", f"{cmd}; echo first=$?; LIST; rm $D/.fill; {cmd}; echo second=$?; "
                                          f"LIST; cat $D/ev/records.jsonl", timeout=900)
     assert "first=2" in run["stdout"] and "second=0" in run["stdout"], run["stderr"][-3000:]
@@ -64,7 +64,7 @@ def test_eval_onto_a_full_disk_loses_no_episode(tmp_path):
 @pytest.mark.sim
 def test_demos_generate_onto_a_full_disk_resumes(tmp_path):
     cmd = glovla_cmd("demos", "generate", "--task", "ketchup", "--num", "1", "--image-size", "32", "--out",
-                     "OUT", "--json").replace("OUT", "$D/demos")
+                     "$D/demos", "--json")
     run = on_full_disk(tmp_path / "mnt", f"{cmd} > /dev/null; echo first=$?; LIST; rm $D/.fill; {cmd} > /dev/null; "
                                          f"echo second=$?; LIST", timeout=900)
     assert "first=2" in run["stdout"] and "second=0" in run["stdout"], run["stderr"][-3000:]

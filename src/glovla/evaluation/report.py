@@ -64,10 +64,11 @@ def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict
         tables["table2"] = table2(records)
         tables["table3"] = table3(records)
     studies = study_dirs(dirs)
-    for sd in studies:  # a study's own tables (glovla study): its cells laid out as the paper's figures
+    if studies:  # a study's own tables (glovla study): its cells laid out as the paper's figures
         from glovla.studies.tables import study_tables
 
-        tables.update(study_tables(sd, records))
+        for sd in studies:
+            tables.update(study_tables(sd, records))
     for name, t in tables.items():
         for ext, fn in (("md", to_markdown), ("csv", to_csv), ("tex", to_latex)):
             with atomic_path(out / f"{name}.{ext}") as tmp:
@@ -80,10 +81,11 @@ def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict
         made = [plots.plot_clean(records, pdir / "clean_per_task.png"),
                 plots.plot_groups(records, pdir / "challenge_groups.png"),
                 plots.plot_heatmaps(records, pdir / "challenge_heatmaps.png")]
-        for sd in studies:
+        if studies:
             from glovla.studies.plots import study_plots
 
-            made += study_plots(sd, records, pdir)
+            for sd in studies:
+                made += study_plots(sd, records, pdir)
         counts = {"episodes": len(records), "errors": sum(1 for r in records if r.get("error"))}
         write_html(out / "report.html", tables, [p for p in made if p is not None],
                    video_pairs(records, roots, limit=max_videos), [str(d) for d in dirs], counts)

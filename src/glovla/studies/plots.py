@@ -9,7 +9,7 @@ import numpy as np
 
 from glovla.evaluation.plots import pyplot, save_figure
 from glovla.studies.plan import OFFSET_LEVELS
-from glovla.studies.tables import _conditions, cell_stats, load_plan, swept_params
+from glovla.studies.tables import _conditions, cell_stats, load_plan, offset_cell, swept_params
 
 
 def plot_offsets(plan, stats, out) -> Path:
@@ -17,13 +17,11 @@ def plot_offsets(plan, stats, out) -> Path:
     annotated with its success rate and episode count."""
     plt = pyplot()
     conds = _conditions(plan)
-    base = next((c for c in plan.cells if c.label["param"] == "base"), None)
     params = swept_params(plan)
     fig, axes = plt.subplots(1, len(params), figsize=(4.2 * len(params), 4.6), squeeze=False)
     for ax, param in zip(axes[0], params):
         lam, levels = OFFSET_LEVELS[param]
-        cells = [base if lv == 0 else next((c for c in plan.cells if c.label["param"] == param
-                                            and c.label["level"] == lv), None) for lv in levels]
+        cells = [offset_cell(plan, param, lv) for lv in levels]
         m = np.full((len(levels), len(conds)), np.nan)
         n = np.zeros_like(m, dtype=int)
         for i, cell in enumerate(cells):

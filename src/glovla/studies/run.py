@@ -35,10 +35,13 @@ def _done(step: Step, out: Path) -> bool:
         return any(d.glob("*_demo.hdf5"))  # written atomically: there means complete
     if step.kind == "extract":
         import json
+        from dataclasses import asdict
 
-        m = d / "manifest.json"  # written last, atomically
-        return m.is_file() and json.loads(m.read_text())["config"] == {
-            "r_o": step.args["r_o"], "r_b": step.args["r_b"], **_extract_rest()}
+        from glovla.extraction.rules import ExtractionConfig
+
+        m = d / "manifest.json"  # written last, atomically; its config is the ExtractionConfig used
+        return m.is_file() and json.loads(m.read_text())["config"] == asdict(
+            ExtractionConfig(r_o=step.args["r_o"], r_b=step.args["r_b"]))
     if step.kind == "train":
         import json
 
@@ -46,15 +49,6 @@ def _done(step: Step, out: Path) -> bool:
         return st.is_file() and (d / "model.safetensors").is_file() and json.loads(st.read_text())["step"] >= \
             step.args["steps"]
     raise ValueError(f"unknown step kind {step.kind!r}")
-
-
-def _extract_rest() -> dict:
-    from dataclasses import asdict
-
-    from glovla.extraction.rules import ExtractionConfig
-
-    d = asdict(ExtractionConfig())
-    return {k: v for k, v in d.items() if k not in ("r_o", "r_b")}
 
 
 def _say(msg: str, progress: bool) -> None:
@@ -87,14 +81,11 @@ def _run_step(step: Step, out: Path, workers: int, progress: bool) -> None:
         raise ValueError(f"unknown step kind {step.kind!r}")
 
 
-def _train_all(steps: list[Step], out: Path, workers: int, progress: bool) -> None:
-    """Every train step not yet done, two at a time on 2+ workers (1 torch thread each)."""
+def _train_all(todo: list[Step], out: Path, workers: int, progress: bool) -> None:
+    """The train steps ``todo``, two at a time on 2+ workers (1 torch thread each)."""
     from glovla.parallel import run_jobs
     from glovla.policies.vla.train import train_job
 
-    todo = [s for s in steps if not _done(s, out)]
-    if not todo:
-        return
     jobs = [{"role": s.dir, "data": [resolve(s.args["data"], out)], "out": str(out / s.dir),
              "steps": s.args["steps"], "seed": s.args["seed"]} for s in todo]
     for r in run_jobs(train_job, jobs, workers=min(2, workers)):
@@ -118,15 +109,11 @@ def eval_jobs(plan: Plan, out: Path) -> list[dict]:
     return jobs
 
 
-def cell_of(record: dict, plan: Plan, out: Path) -> Cell | None:
-    """The cell a record belongs to (by method and policy id), or None."""
+def cells_by_id(plan: Plan, out: Path) -> dict[tuple[str, str], Cell]:
+    """``{(method, policy id): cell}``: how a record finds its cell."""
     from glovla.evaluation.protocol import policy_id_of
 
-    for cell in plan.cells:
-        pid = policy_id_of(resolve(cell.policy, out), dict(cell.transport))
-        if record["method"] == cell.method and record["policy_id"] == pid:
-            return cell
-    return None
+    return {(cell.method, policy_id_of(resolve(cell.policy, out), dict(cell.transport))): cell for cell in plan.cells}
 
 
 def run(plan: Plan, out, workers: int = 1, backend: str = "local", address: str | None = None,
@@ -147,12 +134,12 @@ def run(plan: Plan, out, workers: int = 1, backend: str = "local", address: str 
             _run_step(step, out, workers, progress)
         spent += step.cost_s
     train = [s for s in plan.steps if s.kind == "train"]
-    if train:
-        left = sum(s.cost_s for s in train if not _done(s, out)) / min(2, max(1, workers))
-        _say(f"[{plan.config.study}] training {sum(not _done(s, out) for s in train)} of {len(train)} policies "
+    todo = [s for s in train if not _done(s, out)]
+    if todo:
+        left = sum(s.cost_s for s in todo) / min(2, max(1, workers))
+        _say(f"[{plan.config.study}] training {len(todo)} of {len(train)} policies "
              f"(~{left / 60:.0f} min; plan remaining ~{(total - spent) / 60:.0f} min)", progress)
-        _train_all(train, out, workers, progress)
-        spent += sum(s.cost_s for s in train) / min(2, max(1, workers))
+        _train_all(todo, out, workers, progress)
     jobs = eval_jobs(plan, out)
     _say(f"[{plan.config.study}] evaluating {len(plan.cells)} cells: {len(jobs)} episodes "
          f"(~{plan.eval_cost_s(workers) / 60:.0f} min if none is recorded yet; {time.perf_counter() - t0:.0f} s "

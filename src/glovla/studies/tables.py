@@ -33,13 +33,14 @@ def _condition(scene) -> str:
 
 def cell_stats(plan: Plan, records: list[dict], study_dir) -> dict[tuple[str, str], dict]:
     """``{(cell key, condition): {"rates": per-run %, "n": episodes, "success": %}}``."""
-    from glovla.studies.run import cell_of
+    from glovla.studies.run import cells_by_id
 
+    cells = cells_by_id(plan, Path(study_dir))
     by: dict[tuple[str, str], dict[int, list[bool]]] = {}
     for r in records:
         if r.get("error"):
             continue
-        cell = cell_of(r, plan, Path(study_dir))
+        cell = cells.get((r["method"], r["policy_id"]))
         if cell is None:
             continue
         by.setdefault((cell.key(), _condition(r.get("scene"))), {}).setdefault(int(r.get("run") or 0), []).append(
@@ -70,6 +71,12 @@ def swept_params(plan: Plan) -> tuple[str, ...]:
     return tuple(p for p in OFFSET_LEVELS if not plan.config.params or p in plan.config.params)
 
 
+def offset_cell(plan: Plan, param: str, level: int) -> Cell | None:
+    """The offsets plan's cell of ``param`` at ``level`` (level 0: the one base cell), or None."""
+    want = ("base", 0) if level == 0 else (param, level)
+    return next((c for c in plan.cells if (c.label["param"], c.label["level"]) == want), None)
+
+
 def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
     """Fig. 6 as four tables (one per handoff parameter): rows = levels, columns = conditions,
     plus Eq. 12's prediction for the grasp (rho_o, z_g) or place (rho_b, z_p) handoff."""
@@ -79,15 +86,13 @@ def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
     from glovla.studies.run import resolve
 
     conds = _conditions(plan)
-    base = next((c for c in plan.cells if c.label["param"] == "base"), None)
     tables = {}
     for param in swept_params(plan):
         lam, levels = OFFSET_LEVELS[param]
         role = "grasp" if param in ("rho_o", "z_g") else "place"
         rows = []
         for level in levels:
-            cell = base if level == 0 else next(
-                (c for c in plan.cells if c.label["param"] == param and c.label["level"] == level), None)
+            cell = offset_cell(plan, param, level)
             if cell is None:
                 continue
             cfg = TransportConfig(**dict(cell.transport))
