@@ -22,12 +22,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "glovla.parallel"),
     # 1 the policy interface and its wire format
     ("glovla.policies", "glovla.policies.base", "glovla.policies.wrappers", "glovla.policies.msgpack_numpy"),
-    # 2 the method: transport controller, switching policy, FullVLA runner, extraction rules
-    ("glovla.control", "glovla.extraction", "glovla.extraction.rules"),
+    # 2 the method: transport controller, switching policy, FullVLA runner, extraction rules, target identification
+    ("glovla.control", "glovla.extraction", "glovla.extraction.rules", "glovla.grounding"),
     # 3 the simulator (knows clean LIBERO tasks and the scene-builder protocol only)
     ("glovla.sim",),
     # 4 scene suites, and the map from scene ids to builders
-    ("glovla.challenge", "glovla.scenes"),
+    ("glovla.challenge", "glovla.liberoplus", "glovla.scenes"),
     # 5 agents and data: the demo/clip file schema, the expert, clips, learned policies, remote clients
     ("glovla.datafile", "glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla",
      "glovla.policies.clients", "glovla.policies.oracle"),

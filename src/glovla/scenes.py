@@ -8,6 +8,7 @@ above the suites and maps what a user types to a builder:
 - a LIBERO-Challenge scene id (``"clutter-3"``) or :class:`glovla.challenge.SceneSpec`;
 - a user's scene file (``my-scene.json``, the LIBERO-Challenge spec format; validated, and its id
   may not be one of the shipped scenes');
+- a LIBERO-Plus object-suite variant name (:mod:`glovla.liberoplus`);
 - anything that already is a :class:`~glovla.sim.scene.SceneBuilder` (a new suite's scene).
 
 A new suite adds one entry to :data:`SUITES`. Example::
@@ -59,25 +60,40 @@ def _challenge(scene) -> SceneBuilder:
     raise KeyError(scene)
 
 
+def _liberoplus(scene) -> SceneBuilder:
+    from glovla.liberoplus import PlusSceneBuilder, VariantNameError
+    from glovla.liberoplus.variants import Variant
+
+    if isinstance(scene, Variant):
+        return PlusSceneBuilder(scene)
+    if isinstance(scene, str):
+        try:
+            return PlusSceneBuilder.of(scene)
+        except VariantNameError as e:
+            raise KeyError(str(e)) from None
+    raise KeyError(scene)
+
+
 #: Suite name -> resolver (scene id or spec -> builder; ``KeyError`` when not one of its scenes).
 SUITES: Mapping[str, Callable[[object], SceneBuilder]] = MappingProxyType({
     "libero_challenge": _challenge,
+    "libero_plus_object": _liberoplus,
 })
 
 
 def _find(scene) -> tuple[str, SceneBuilder]:
     """``(suite name, builder)`` of a (non-clean) scene id or spec; unknown ones raise ``KeyError``.
 
-    With several suites, the first that knows the id wins; the error of the last is raised (for
-    one suite: its list of valid ids).
+    The first suite that knows the id wins; an id no suite knows raises one error that holds
+    every suite's reason (each lists what it accepts).
     """
-    err: KeyError | None = None
+    reasons = []
     for name, resolver in SUITES.items():
         try:
             return name, resolver(scene)
         except KeyError as e:
-            err = e
-    raise err if err is not None else UnknownNameError(f"unknown scene {scene!r}")
+            reasons.append(f"{name}: {e.args[0] if e.args else e}")
+    raise UnknownNameError(f"unknown scene {scene!r} ({'; '.join(reasons)})")
 
 
 def resolve(scene) -> SceneBuilder | None:

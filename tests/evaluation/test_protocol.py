@@ -206,3 +206,14 @@ def test_records_made_under_other_physics_versions_are_run_again(tmp_path, monke
     calls.clear()
     evaluate(jobs, tmp_path, progress=False)
     assert calls == [0]
+
+
+def test_a_target_identifier_other_than_privileged_joins_glovla_policy_ids_only():
+    base = plan(["milk"], 1, 1, "glovla", "oracle", 0, 64)
+    lang = plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, target="language")
+    full = plan(["milk"], 1, 1, "fullvla", "expert", 0, 64, target="language")
+    assert base[0]["target"] == "privileged" and "target" not in base[0]["policy_id"]
+    assert lang[0]["policy_id"] == base[0]["policy_id"] + "|target=language" and lang[0]["target"] == "language"
+    assert full[0]["target"] == "privileged" and "target" not in full[0]["policy_id"]
+    with pytest.raises(KeyError, match="unknown target identifier"):
+        plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, target="vlm")

@@ -5,6 +5,7 @@ import json
 from glovla.evaluation.protocol import RecordStore
 from glovla.evaluation.report import write_report
 from glovla.evaluation.tables import (
+    FAILURE_COLUMNS,
     cost_table,
     failure_phase,
     failure_table,
@@ -145,3 +146,41 @@ def test_failure_table_counts_per_task_and_in_all():
     assert rows["Butter"] == ["Butter", "2", "1", "0", "1", "0", "0", "0", "1"]
     assert rows["Milk"] == ["Milk", "2", "1", "0", "1", "0", "0", "0", "0"]  # the FullVLA record is not counted
     assert rows["**All**"][1:] == ["4", "2", "0", "2", "0", "0", "0", "1"]
+
+
+def test_failure_phase_names_a_target_that_was_not_identified_first():
+    missing = {**_glovla(False, []), "target": {"by": "language", "object": None, "reason": "names none"}}
+    other = {**_glovla(False, []), "target": {"by": "language", "object": "butter_1"}}  # the task is milk
+    right = {**_glovla(False, [(120, "app", "budget")]), "target": {"by": "language", "object": "milk_1"}}
+    assert [failure_phase(r) for r in (missing, other, right)] == ["target", "target", "app budget"]
+    assert list(FAILURE_COLUMNS)[0] == "target"
+
+
+def test_the_target_column_appears_only_when_identification_failed():
+    missing = {**_glovla(False, []), "target": {"by": "language", "object": None}}
+    t = failure_table([_glovla(True, []), missing])
+    assert t["header"][3] == "target: not identified"
+    assert {r[0]: r for r in t["rows"]}["Milk"][:4] == ["Milk", "2", "1", "1"]
+
+
+def test_table4_is_per_axis_with_the_episode_weighted_average():
+    from glovla.evaluation.tables import table4
+
+    b = "pick_up_the_milk_and_place_it_in_the_basket"
+    cam, light = b + "_view_30_0_100_0_0_initstate_0", b + "_light_2"
+    recs = []
+    for method, wins in (("fullvla", (1, 0, 0, 0)), ("glovla", (1, 1, 1, 0))):
+        # three camera episodes and one light episode per method
+        for i, (scene, ok) in enumerate(zip([cam, cam, cam, light], wins)):
+            recs.append({"suite": "libero_plus_object", "scene": scene, "task": "milk", "init_index": 0,
+                         "method": method, "success": bool(ok), "error": None, "run": i})
+    recs.append({**recs[0], "error": "boom"})
+    recs.append({"suite": "libero_object", "scene": None, "task": "milk", "init_index": 0, "method": "glovla",
+                 "success": False, "error": None})  # other suites are not counted
+    t = table4(recs)
+    assert t["header"] == ["method", "camera", "light ≈", "weighted avg"]
+    rows = {r[0]: r for r in t["rows"]}
+    assert rows["FullVLA"][1:] == ["33.3 (3)", "0.0 (1)", "25.0 (4)"]
+    assert rows["GloVLA"][1:] == ["100.0 (3)", "0.0 (1)", "75.0 (4)"]
+    assert rows["Δ (points)"][1:] == ["+66.7", "+0.0", "+50.0"]
+    assert "1 error episodes left out" in t["title"]

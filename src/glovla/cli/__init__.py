@@ -17,6 +17,8 @@ Examples::
     glovla eval --method fullvla --policy ckpt:ckpt/full --tasks alphabet_soup --out runs/eval
     glovla report runs/eval --out runs/report
     glovla study offsets --episodes 10 --workers 2 --out runs/study/offsets --dry-run
+    glovla plus fetch && glovla plus list
+    glovla eval --suite libero_plus_object --scenes camera --method glovla --policy ckpt:ckpt --out runs/plus
 """
 
 from __future__ import annotations
@@ -24,12 +26,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from glovla.cli import challenge, demo, demos, evaluate, expert, serve, study, tasks, train
+from glovla.cli import challenge, demo, demos, evaluate, expert, plus, serve, study, tasks, train
 from glovla.cli.flags import check_numbers, check_outputs
 from glovla.errors import UserError
 
 #: Subcommand modules, in the order ``glovla --help`` lists them; each has ``register(subparsers)``.
-COMMANDS = (demo, tasks, expert, demos, evaluate, challenge, study, serve, train)
+COMMANDS = (demo, tasks, expert, demos, evaluate, challenge, plus, study, serve, train)
 
 #: Errors a command reports as ``glovla: error: ...`` with exit status 2: :class:`UserError` (what
 #: the user can fix; :mod:`glovla.errors`) and the built-in errors the configs' and arguments'

@@ -48,21 +48,29 @@ def challenge_scenes(values) -> list:
     return out + files
 
 
+#: ``--suite`` values of ``glovla eval``.
+EVAL_SUITES = ("libero_object", "libero_challenge", "libero_plus_object")
+
+
 def scenes_arg(suite: str, values) -> list:
-    """Scenes to evaluate: ``[None]`` (clean) for libero_object; ids for libero_challenge."""
-    suites = ("libero_object", "libero_challenge")
-    if suite not in suites:
-        raise ValueError(f"unknown --suite {suite!r}; valid: {list(suites)}")
+    """Scenes to evaluate: ``[None]`` (clean) for libero_object; ids for libero_challenge;
+    variant names for libero_plus_object (``--scenes``: axes, groups, tasks or names)."""
+    if suite not in EVAL_SUITES:
+        raise ValueError(f"unknown --suite {suite!r}; valid: {list(EVAL_SUITES)}")
     if suite == "libero_object":
         if values:
-            raise ValueError("--scenes needs --suite libero_challenge")
+            raise ValueError("--scenes needs --suite libero_challenge or libero_plus_object")
         return [None]
+    if suite == "libero_plus_object":
+        from glovla.liberoplus import select
+
+        return [v.name for v in select(values)]
     return challenge_scenes(values)
 
 
 def check_scene(scene: str | None) -> None:
     """An unknown id or a bad scene file fails here, before a simulator starts."""
     if scene is not None:
-        from glovla.scenes import spec_of
+        from glovla.scenes import resolve
 
-        spec_of(scene)
+        resolve(scene)

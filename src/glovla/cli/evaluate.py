@@ -5,9 +5,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from glovla.cli.common import EXIT_EPISODE_ERRORS, add_run_flags, check_scene, run_config, scenes_arg
+from glovla.cli.common import EVAL_SUITES, EXIT_EPISODE_ERRORS, add_run_flags, check_scene, run_config, scenes_arg
 from glovla.cli.flags import parse_overrides, print_json
 from glovla.constants import GLOVLA, METHODS
+from glovla.evaluation.protocol import EPISODES_PER_RUN
+from glovla.grounding import DEFAULT_IDENTIFIER, IDENTIFIERS
 from glovla.policies.factory import image_size_for, spec_help
 from glovla.sim.render import DEFAULT_PROFILE, PROFILES
 from glovla.sim.scene import is_clean
@@ -40,6 +42,22 @@ def coverage_ok(args, policies: dict, transport: dict) -> bool:
     return True
 
 
+def _plus_groups(variants: list[str], tasks) -> list:
+    """One plan group per task of the selected LIBERO-Plus variants (1 run x 1 episode each)."""
+    from glovla.liberoplus import parse_variant
+    from glovla.liberoplus.scene import task_of
+
+    wanted = {t.name for t in tasks}
+    by_task: dict = {}
+    for name in variants:
+        task = task_of(parse_variant(name))
+        if task.name in wanted:
+            by_task.setdefault(task, []).append(name)
+    if not by_task:
+        raise ValueError("no LIBERO-Plus variant is left for these --tasks and --scenes")
+    return [([t], names, 1, 1) for t, names in by_task.items()]
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.io import write_json_atomic
@@ -58,12 +76,21 @@ def cmd_eval(args) -> int:
         local = parse_spec(GLOVLA, args.policy[args.method.index(GLOVLA)])
         if not coverage_ok(args, local, transport):
             return 2
+    # (tasks, scenes, runs, episodes) groups; LIBERO-Plus: each variant once, on its own task, from init 0
+    if args.suite == "libero_plus_object":
+        if args.runs not in (None, 1) or args.first_run or run.episodes not in (1, EPISODES_PER_RUN):
+            raise ValueError("--suite libero_plus_object evaluates each variant once from init state 0, as "
+                             "LIBERO-Plus does; leave out --runs, --first-run and --episodes")
+        groups = _plus_groups(scenes, tasks)
+    else:
+        groups = [(tasks, scenes, 5 if args.runs is None else args.runs, run.episodes)]
     jobs = []  # several methods in one call share each (task, scene) build of a worker
     for method, spec in zip(args.method, args.policy):
         size = image_size_for(method, spec, args.image_size)
-        jobs += plan(tasks, args.runs, run.episodes, method, spec, run.seed, size,
-                     scenes=scenes, transport=transport, first_run=args.first_run, corruption=args.corruption,
-                     render_profile=args.render_profile)
+        for g_tasks, g_scenes, runs, episodes in groups:
+            jobs += plan(g_tasks, runs, episodes, method, spec, run.seed, size,
+                         scenes=g_scenes, transport=transport, first_run=args.first_run,
+                         corruption=args.corruption, render_profile=args.render_profile, target=args.target)
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address, video_format=args.video_format)
     summary = summarize(records)
@@ -123,7 +150,7 @@ def cmd_rollout(args) -> int:
     size = image_size_for(args.method, args.policy, args.image_size)
     seed = episode_seed(args.seed, task.index, args.init)
     cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**transport_overrides(args.transport)),
-                        record_video=bool(args.video))
+                        record_video=bool(args.video), target=args.target)
     with simulator(SimConfig(image_size=size)) as sim:
         policies = make_policies(args.method, args.policy, sim, seed=seed)
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
@@ -148,6 +175,9 @@ def cmd_rollout(args) -> int:
     return 0 if not rec["error"] else 1
 
 
+TARGET_HELP = ("GloVLA's target identification: privileged (the BDDL goal's object, the paper's "
+               "simulation setting) or language (the object the instruction names; none or another: "
+               "a failure)")
 TRANSPORT_HELP = "transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150"
 
 
@@ -160,15 +190,16 @@ def register(sub) -> None:
                     help="save an agentview video of the first K init states per task and scene (for the report)")
     ev.add_argument("--video-format", default="gif", choices=["gif", "mp4"],
                     help="gif (Pillow) or mp4 (H.264; extra 'video': pip install 'glovla[video]')")
-    ev.add_argument("--suite", default="libero_object", choices=["libero_object", "libero_challenge"])
+    ev.add_argument("--suite", default="libero_object", choices=list(EVAL_SUITES))
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
-                    "or 'clean' (default with --suite libero_challenge: all 50)")
+                    "or 'clean' (default with --suite libero_challenge: all 50); LIBERO-Plus variants: axes, "
+                    "'exact', tasks or variant names (default with --suite libero_plus_object: all 2518)")
     ev.add_argument("--method", nargs="+", choices=list(METHODS), required=True,
                     help="one or both; with both, --policy takes one spec each, in the same order")
     ev.add_argument("--policy", nargs="+", required=True,
                     help=f"one per --method: {spec_help()}, or grasp=SPEC,place=SPEC")
     add_run_flags(ev, required=("out",), help={"episodes": "episodes per run (init states, see --first-run)"})
-    ev.add_argument("--runs", type=int, default=5)
+    ev.add_argument("--runs", type=int, default=None, help="runs per task and scene (default 5; LIBERO-Plus: 1)")
     ev.add_argument("--first-run", type=int, default=0, metavar="R",
                     help="start at run R (run r uses init states episodes*r .. episodes*r + episodes - 1)")
     ev.add_argument("--image-size", type=int, default=None, help="default: the checkpoints' training size")
@@ -181,6 +212,7 @@ def register(sub) -> None:
                     help="how camera frames are drawn: faithful (default; robosuite's pixels with less work), "
                          "reference (robosuite's renderer) or fast (no anti-aliasing: other pixels; its "
                          "episodes are kept apart in the tables as policy '...|render=fast')")
+    ev.add_argument("--target", default=DEFAULT_IDENTIFIER, choices=list(IDENTIFIERS), help=TARGET_HELP)
     ev.add_argument("--eta", type=float, default=0.0, metavar="M",
                     help="bound on the center estimate's error for the Eq. 12 coverage check, m "
                          "(default 0: the simulator's centers are exact)")
@@ -201,7 +233,9 @@ def register(sub) -> None:
     ro.add_argument("--policy", required=True, help=f"{spec_help()}, or grasp=SPEC,place=SPEC")
     ro.add_argument("--task", required=True)
     ro.add_argument("--init", type=int, default=0, help="official init state index")
-    ro.add_argument("--scene", help="LIBERO-Challenge scene id or a scene file (FILE.json; default: clean)")
+    ro.add_argument("--scene", help="LIBERO-Challenge scene id, a scene file (FILE.json) or a LIBERO-Plus "
+                    "variant name (default: clean)")
+    ro.add_argument("--target", default=DEFAULT_IDENTIFIER, choices=list(IDENTIFIERS), help=TARGET_HELP)
     ro.add_argument("--seed", type=int, default=0)
     ro.add_argument("--image-size", type=int, default=None)
     ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE", help=TRANSPORT_HELP)

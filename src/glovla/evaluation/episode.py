@@ -26,6 +26,7 @@ from glovla.control.fullvla import FullVLAController
 from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
 from glovla.evaluation.records import EpisodeRecord
+from glovla.grounding import DEFAULT_IDENTIFIER, Target, get_identifier
 from glovla.policies.base import Policy
 from glovla.policies.wrappers import TimedPolicy
 from glovla.scenes import suite_of
@@ -42,45 +43,54 @@ class EpisodeConfig:
         transport: offsets, tolerance, gains, budgets and n_act (n_act is used by both methods).
         max_steps: step limit after warm-up; ``None`` = the suite's (280 for LIBERO-Object).
         record_video: render the agentview on every step and return the frames.
+        target: GloVLA's target identifier (:data:`glovla.grounding.IDENTIFIERS`): which object
+            the instruction asks for, and so its grasp instruction ell_g.
     """
 
     method: str = K.GLOVLA
     transport: TransportConfig = TransportConfig()
     max_steps: int | None = None
     record_video: bool = False
+    target: str = DEFAULT_IDENTIFIER
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        get_identifier(self.target)  # an unknown name lists the valid ones
 
 
-def _hybrid(task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
-    return HybridPolicy(policies["grasp"], policies["place"], transport, task.grasp_instruction,
-                        task.place_instruction)
+def _hybrid(task, policies: dict[str, Policy], transport: TransportConfig, instruction: str,
+            target: Target | None = None) -> Controller:
+    grasp = (target or Target(task.object_name, DEFAULT_IDENTIFIER)).grasp_instruction
+    return HybridPolicy(policies["grasp"], policies["place"], transport, grasp, task.place_instruction)
 
 
-def _full(task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
-    return FullVLAController(policies["full"], task.instruction, n_act=transport.n_act)
+def _full(task, policies: dict[str, Policy], transport: TransportConfig, instruction: str,
+          target: Target | None = None) -> Controller:
+    return FullVLAController(policies["full"], instruction, n_act=transport.n_act)
 
 
-#: Method -> (the policies it needs, its controller's builder). A new method is one entry here.
-CONTROLLERS: dict[str, tuple[tuple[str, ...], Callable[..., Controller]]] = {
-    K.GLOVLA: (("grasp", "place"), _hybrid),
-    K.FULLVLA: (("full",), _full),
+#: Method -> (the policies it needs, its controller's builder, whether it identifies a target).
+#: A new method is one entry here.
+CONTROLLERS: dict[str, tuple[tuple[str, ...], Callable[..., Controller], bool]] = {
+    K.GLOVLA: (("grasp", "place"), _hybrid, True),
+    K.FULLVLA: (("full",), _full, False),
 }
 
 
-def build_controller(method: str, task, policies: dict[str, Policy], transport: TransportConfig) -> Controller:
+def build_controller(method: str, task, policies: dict[str, Policy], transport: TransportConfig,
+                     instruction: str | None = None, target: Target | None = None) -> Controller:
     """The stepping controller for ``method``; ``policies`` holds ``grasp`` and ``place`` (glovla)
-    or ``full`` (fullvla)."""
+    or ``full`` (fullvla). ``instruction``: the episode's (default: the task's); ``target``:
+    GloVLA's identified target (default: the task's object)."""
     task = get_task(task)
     if method not in CONTROLLERS:
         raise ValueError(f"unknown method {method!r}; valid: {sorted(CONTROLLERS)}")
-    need, build = CONTROLLERS[method]
+    need, build, _ = CONTROLLERS[method]
     missing = [k for k in need if k not in policies]
     if missing:
         raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
-    return build(task, policies, transport)
+    return build(task, policies, transport, instruction or task.instruction, target)
 
 
 def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
@@ -105,10 +115,23 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     np.random.seed(seed % (2**32))  # for policies that sample with numpy's global generator
     ctrl = None
     try:
-        ctrl = build_controller(config.method, task, timed, config.transport)
+        # policies and method are checked before the simulator is touched
+        build_controller(config.method, task, timed, config.transport)
         obs = sim.reset(task, init_index, scene=scene)
-        ctrl.reset(obs)
+        record.instruction = instruction = obs[K.PROMPT]
+        target = None
+        if CONTROLLERS[config.method][2]:
+            target = get_identifier(config.target).identify(instruction, task, sim.body_boxes())
+            record.target = target.to_dict()
         success = sim.success()
+        if target is not None and target.object_name != task.object_name:
+            # None identified, or another object: GloVLA would carry that one (or nothing) to the
+            # basket, which LIBERO's predicate (the task's object in the basket) never counts. The
+            # episode ends here as a failure of target identification, without running it.
+            max_steps = 0
+        ctrl = build_controller(config.method, task, timed, config.transport, instruction,
+                                target if target is None or target.object_name is not None else None)
+        ctrl.reset(obs)
         while sim.t < max_steps and not success:
             ctrl.advance(obs, success)
             if ctrl.done:

@@ -11,6 +11,9 @@ Schema versions:
   LIBERO-Challenge sweeps). Same fields as version 2, minus ``schema``; an error record written
   when a policy could not be built has only the identity fields, ``success``, ``error`` and ``run``.
 - 2: ``schema`` = 2; every field of :class:`EpisodeRecord` present.
+- 3: adds ``instruction`` (the episode's language instruction; ``None`` before: the task's) and
+  ``target`` (GloVLA's target identification, :meth:`glovla.grounding.Target.to_dict`; ``None``
+  for FullVLA and before: the task's object, by the privileged identifier).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from glovla.errors import UserError
 
-SCHEMA = 2
+SCHEMA = 3
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
@@ -55,6 +58,9 @@ class EpisodeRecord:
     in records from before profiles: robosuite's renderer), ``video`` (GIF or MP4 path relative to
     the output directory or ``None``), ``versions`` (``{package: version}`` of the packages that
     decide an episode's physics and pixels, :data:`PHYSICS_PACKAGES`; empty in older records).
+
+    Language: ``instruction`` (the episode's instruction: the task's, or a scene's rewritten one),
+    ``target`` (GloVLA: ``{"by", "object"[, "reason"]}`` from :mod:`glovla.grounding`).
     """
 
     suite: str
@@ -84,6 +90,8 @@ class EpisodeRecord:
     render_profile: str | None = None
     video: str | None = None
     versions: dict = field(default_factory=dict)
+    instruction: str | None = None
+    target: dict | None = None
     traceback: str | None = None
     schema: int = SCHEMA
 

@@ -19,12 +19,12 @@ from glovla.evaluation.tables import (
     table1,
     table2,
     table3,
+    table4,
     to_csv,
     to_latex,
     to_markdown,
 )
 from glovla.io import atomic_path
-from glovla.sim.scene import is_clean
 
 
 def study_dirs(dirs) -> list[Path]:
@@ -60,9 +60,12 @@ def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict
     tables = {"table1": table1(records), "cost": cost_table(records)}
     if any(r["method"] == GLOVLA for r in records):
         tables["failures"] = failure_table(records)
-    if any(not is_clean(r.get("scene")) for r in records):
-        tables["table2"] = table2(records)
-        tables["table3"] = table3(records)
+    challenge = [r for r in records if r.get("suite") == "libero_challenge"]
+    if challenge:
+        tables["table2"] = table2(challenge)
+        tables["table3"] = table3(challenge)
+    if any(r.get("suite") == "libero_plus_object" for r in records):
+        tables["table4"] = table4(records)
     studies = study_dirs(dirs)
     if studies:  # a study's own tables (glovla study): its cells laid out as the paper's figures
         from glovla.studies.tables import study_tables
@@ -79,8 +82,8 @@ def write_report(dirs, out_dir, html: bool = True, max_videos: int = 12) -> dict
         pdir = out / "plots"
         pdir.mkdir(exist_ok=True)
         made = [plots.plot_clean(records, pdir / "clean_per_task.png"),
-                plots.plot_groups(records, pdir / "challenge_groups.png"),
-                plots.plot_heatmaps(records, pdir / "challenge_heatmaps.png")]
+                plots.plot_groups(challenge, pdir / "challenge_groups.png"),
+                plots.plot_heatmaps(challenge, pdir / "challenge_heatmaps.png")]
         if studies:
             from glovla.studies.plots import study_plots
 

@@ -107,6 +107,7 @@ def cost_table(records: list[dict]) -> dict:
 # ------------------------------------------------------------------------------ GloVLA failures
 #: where a failed GloVLA episode went wrong -> column of the failure table, in phase order
 FAILURE_COLUMNS = {
+    "target": "target: not identified",  # target identification found none, or another object
     "app budget": "approach: budget spent",  # never reached H_o
     "grasp budget": "grasp: no lift",  # pi_g never lifted the object by the lift margin
     "trans budget": "transport: budget spent",  # never reached H_b (the object may have dropped)
@@ -138,6 +139,9 @@ def failure_phase(record: dict) -> str | None:
         return "error"
     if record.get("success"):
         return None
+    target = record.get("target")
+    if target and target.get("object") != get_task(record["task"]).object_name:
+        return "target"
     from glovla.control.base import ControllerLog
 
     log = ControllerLog.of_record(record)
@@ -150,6 +154,8 @@ def failure_phase(record: dict) -> str | None:
 def failure_table(records: list[dict]) -> dict:
     """Per task: GloVLA's failed episodes by the phase that failed (:func:`failure_phase`)."""
     keys = list(FAILURE_COLUMNS)
+    if not any(r["method"] == GLOVLA and failure_phase(r) == "target" for r in records):
+        keys.remove("target")  # only where an identifier other than the privileged one can fail
     counts: dict[str, dict[str, int]] = {}
     for r in records:
         if r["method"] != GLOVLA:
@@ -159,7 +165,7 @@ def failure_table(records: list[dict]) -> dict:
         phase = failure_phase(r)
         if phase is not None:
             row[phase] += 1
-    header = ["task", "episodes", "failures", *FAILURE_COLUMNS.values()]
+    header = ["task", "episodes", "failures", *(FAILURE_COLUMNS[k] for k in keys)]
     body = []
     for task in sorted(counts, key=lambda t: get_task(t).index):
         row = counts[task]
@@ -313,3 +319,45 @@ def to_latex(t: dict) -> str:
     lines += [" & ".join(esc(c) for c in r) + r" \\" for r in t["rows"]]
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------ LIBERO-Plus
+def table4(records: list[dict]) -> dict:
+    """Table IV: the LIBERO-Plus object suite per axis, both methods, and the average weighted by
+    episodes per axis (LIBERO-Plus's convention: every variant one episode, all pooled).
+
+    One row per method: success % per axis with its episode count, then the weighted average;
+    a last row is GloVLA - FullVLA in points. Axes reproduced only approximately are marked
+    ``≈`` in the header (:data:`glovla.liberoplus.AXES`). Error records are left out and counted.
+    """
+    from glovla.liberoplus import AXES, parse_variant
+
+    acc: dict[tuple, list[bool]] = {}
+    errors = 0
+    for r in records:
+        if r.get("suite") != "libero_plus_object":
+            continue
+        if r.get("error"):
+            errors += 1
+            continue
+        acc.setdefault((r["method"], parse_variant(r["scene"]).axis), []).append(bool(r["success"]))
+    axes = [a for a in AXES if any((m, a) in acc for m in METHODS)]
+    header = ["method"] + [f"{a.replace('_', ' ')}{'' if AXES[a][1] == 'exact' else ' ≈'}" for a in axes]
+    header += ["weighted avg"]
+    rates: dict[str, list] = {}
+    body = []
+    for m in METHODS:
+        cells, wins, n = [], 0, 0
+        for a in axes:
+            v = acc.get((m, a), [])
+            cells.append(f"{100 * np.mean(v):.1f} ({len(v)})" if v else "-")
+            wins, n = wins + sum(v), n + len(v)
+        avg = 100 * wins / n if n else None
+        rates[m] = [100 * np.mean(acc[(m, a)]) if acc.get((m, a)) else None for a in axes] + [avg]
+        body.append([METHOD_LABEL[m], *cells, f"{avg:.1f} ({n})" if avg is not None else "-"])
+    body.append(["Δ (points)", *(_diff(f, g) for f, g in zip(rates[FULLVLA], rates[GLOVLA]))])
+    title = ("Table IV: LIBERO-Plus object suite, success % (episodes) per axis; weighted average over all "
+             "episodes; ≈ marks an axis reproduced approximately (layout: level files exact, added objects ≈)")
+    if errors:
+        title += f"; {errors} error episodes left out"
+    return {"title": title, "header": header, "rows": body}

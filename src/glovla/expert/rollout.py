@@ -101,6 +101,7 @@ def run_expert_episode(
         "wall_s": round(time.perf_counter() - t0, 3),
         "params": {k: round(v, 5) for k, v in expert.params.items()},
         "yaw_change": round(float(expert.yaw_change), 4),
+        "final_phase": str(expert.phase),  # where a failed episode stopped
     }
     return result, traj
 

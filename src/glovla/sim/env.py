@@ -200,6 +200,18 @@ def _register_close_at_exit():
         _ATEXIT_REGISTERED = True
 
 
+def resize_area(img: np.ndarray, size: int) -> np.ndarray:
+    """(H, W, 3) uint8 -> (size, size, 3) uint8 by area averaging (block mean for integer factors)."""
+    h, w = img.shape[:2]
+    if h == w and h % size == 0:
+        f = h // size
+        out = img.reshape(size, f, size, f, -1).astype(np.float32).mean(axis=(1, 3))
+        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    from PIL import Image
+
+    return np.asarray(Image.fromarray(img).resize((size, size), Image.Resampling.BOX))
+
+
 class LiberoSim:
     """One LIBERO environment, rebuilt only when the task changes.
 
@@ -216,7 +228,8 @@ class LiberoSim:
         self._resolve_scene = scenes
         self._env = None
         self._task: TaskSpec | None = None
-        self._init_states: np.ndarray | None = None
+        self._init_states: np.ndarray | None = None  # the task's official ones
+        self._episode_states: np.ndarray | None = None  # what reset(task, i) picks from (a scene's own)
         self._object_box: BodyBox | None = None
         self._basket_box: BodyBox | None = None
         self._other_boxes: dict[str, BodyBox] = {}
@@ -299,6 +312,8 @@ class LiberoSim:
         )
         if scene is not None:
             scene.bind(inner)
+        own = getattr(scene, "init_states", None)  # optional: a scene with states of its own
+        self._episode_states = self._init_states if own is None else np.asarray(own(self._init_states))
         self._scene = scene
         self._task = task
         _trim_heap()  # the compile's and the old model's freed pages back to the OS
@@ -355,10 +370,10 @@ class LiberoSim:
         """
         task = get_task(task)
         self._ensure(task, scene)
-        n = len(self._init_states)
+        n = len(self._episode_states)
         if not (isinstance(init_index, (int, np.integer)) and 0 <= init_index < n):
             raise InitStateError(f"init_index must be an int in [0, {n - 1}] for {task.short_name}, got {init_index!r}")
-        return self.reset_to_state(self._init_states[int(init_index)], warmup=warmup)
+        return self.reset_to_state(self._episode_states[int(init_index)], warmup=warmup)
 
     def reset_to_state(self, state, warmup: bool = True) -> dict:
         """Reset to a flattened MuJoCo state (as stored in ``states``), then warm up if asked.
@@ -472,10 +487,28 @@ class LiberoSim:
         robot = self.raw_env.env.robots[0]
         return np.asarray(self.raw_env.env.sim.data.qpos[robot._ref_joint_pos_indexes], dtype=np.float64).copy()
 
+    @property
+    def instruction(self) -> str:
+        """The episode's language instruction: the scene's own if it has one, else the task's."""
+        own = getattr(self._scene, "instruction", None)
+        return own if own else self.task.instruction
+
     def render(self, camera: str) -> np.ndarray:
-        """One RGB frame, (S, S, 3) uint8, rotated 180 deg as in openpi's LIBERO example."""
+        """One RGB frame, (S, S, 3) uint8, rotated 180 deg as in openpi's LIBERO example.
+
+        A scene may render a camera at another size and post-process the frame as rendered (see
+        :mod:`glovla.sim.scene`, "Optional members"); the result is resized to S by area averaging.
+        """
         size = int(self.config.image_size)
-        img = self.renderer.render(camera, size)
+        scene = self._scene
+        render_size = getattr(scene, "render_size", None)
+        at = int(render_size(camera, size)) if render_size is not None else size
+        img = self.renderer.render(camera, at)
+        post = getattr(scene, "postprocess", None)
+        if post is not None:
+            img = post(camera, img)
+        if img.shape[0] != size:
+            img = resize_area(img, size)
         self.renders += 1
         return np.ascontiguousarray(img[::-1, ::-1])
 
@@ -500,7 +533,7 @@ class LiberoSim:
             K.STATE: np.concatenate([eef_pos, rot.rotvec(), fingers]),
             K.OBJECT_CENTER: self.object_center(),
             K.BASKET_CENTER: self.basket_center(),
-            K.PROMPT: self.task.instruction,
+            K.PROMPT: self.instruction,
         }
         if pixels:
             obs[K.IMAGE] = self.render(self.config.agentview_camera)

@@ -14,6 +14,16 @@ Life cycle, per task build:
    needs from the model (joint addresses, rest poses, original light and camera values);
 4. ``scene.reset(sim, state)``: per episode, write ``state`` (an official init state, in the
    clean task's layout or the scene's full layout) into the simulator, scene changes included.
+
+Optional members (a scene without them gets the clean behaviour):
+
+- ``init_states(official) -> (N, D) array``: the states ``reset(task, i)`` picks from, in place
+  of the task's official ones (a LIBERO-Plus layout variant starts from a state of its own);
+- ``instruction``: the episode's instruction, in place of the task's (a rewritten one);
+- ``render_size(camera, size) -> int``: the size to render ``camera`` at (the frame is then
+  resized to ``size`` by area averaging);
+- ``postprocess(camera, image) -> image``: change a frame as rendered (before the 180 deg
+  turn), e.g. sensor noise on one camera.
 """
 
 from __future__ import annotations

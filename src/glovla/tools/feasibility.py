@@ -25,6 +25,7 @@ FEASIBLE_RATE = 0.90
 def pair_job(job: dict) -> dict:
     """Worker entry point: the expert over ``job["inits"]`` of one (scene, task) pair."""
     from glovla.challenge import SceneBuildError
+    from glovla.liberoplus.data import LiberoPlusDataError
 
     sim = worker_simulator()
     task = get_task(job["task"])
@@ -34,7 +35,7 @@ def pair_job(job: dict) -> dict:
         try:
             res, _ = run_expert_episode(sim, task, init, seed, scene=job["scene"])
             res["error"] = None
-        except SceneBuildError as exc:  # a scene that cannot be built for this init is infeasible
+        except (SceneBuildError, LiberoPlusDataError) as exc:  # a scene that cannot be built is infeasible
             res = {"task": task.short_name, "scene": job["scene"], "init_index": init, "seed": seed,
                    "success": False, "steps": 0, "error": f"{type(exc).__name__}: {exc}"}
         out.append(res)
@@ -52,24 +53,29 @@ def load(out_dir) -> dict[tuple, dict]:
 
 def run(scenes: list[str], tasks: list, inits: list[int], out_dir, workers: int = 1, seed: int = 0,
         progress: bool = True) -> list[dict]:
-    """Run the expert on every pair (skipping recorded episodes); returns all records asked for."""
+    """Run the expert on every scene x task pair (skipping recorded episodes); returns all records asked for."""
+    tasks = [get_task(t) for t in tasks]
+    return run_pairs([(s, t) for s in scenes for t in tasks], inits, out_dir, workers, seed, progress)
+
+
+def run_pairs(pairs: list[tuple], inits: list[int], out_dir, workers: int = 1, seed: int = 0,
+              progress: bool = True) -> list[dict]:
+    """Run the expert on the given ``(scene, task)`` pairs (a LIBERO-Plus variant has one task)."""
     out_dir = Path(out_dir)
     store = JsonlStore(out_dir / "feasibility.jsonl")
     with store.locked():
-        return _run(store, scenes, tasks, inits, out_dir, workers, seed, progress)
+        return _run(store, [(s, get_task(t)) for s, t in pairs], inits, out_dir, workers, seed, progress)
 
 
-def _run(store, scenes, tasks, inits, out_dir, workers, seed, progress) -> list[dict]:
+def _run(store, pairs, inits, out_dir, workers, seed, progress) -> list[dict]:
     from tqdm import tqdm
 
     done = load(out_dir)
-    tasks = [get_task(t) for t in tasks]
     jobs = []
-    for scene in scenes:
-        for task in tasks:
-            todo = [i for i in inits if (scene, task.short_name, i) not in done]
-            if todo:
-                jobs.append({"scene": scene, "task": task.short_name, "inits": todo, "seed": seed})
+    for scene, task in pairs:
+        todo = [i for i in inits if (scene, task.short_name, i) not in done]
+        if todo:
+            jobs.append({"scene": scene, "task": task.short_name, "inits": todo, "seed": seed})
     total = sum(len(j["inits"]) for j in jobs)
     with tqdm(total=total, desc="feasibility", unit="ep", disable=not progress) as bar:
         for res in run_jobs(pair_job, jobs, workers=workers):
@@ -77,7 +83,7 @@ def _run(store, scenes, tasks, inits, out_dir, workers, seed, progress) -> list[
                 store.append(r)  # one fsync'ed JSON line per episode
                 done[_key(r)] = r
             bar.update(len(res["results"]))
-    return [done[(s, t.short_name, i)] for s in scenes for t in tasks for i in inits if (s, t.short_name, i) in done]
+    return [done[(s, t.short_name, i)] for s, t in pairs for i in inits if (s, t.short_name, i) in done]
 
 
 def table(records: list[dict]) -> dict:
