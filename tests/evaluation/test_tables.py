@@ -178,9 +178,9 @@ def test_table4_is_per_axis_with_the_episode_weighted_average():
     recs.append({"suite": "libero_object", "scene": None, "task": "milk", "init_index": 0, "method": "glovla",
                  "success": False, "error": None})  # other suites are not counted
     t = table4(recs)
-    assert t["header"] == ["method", "camera", "light ≈", "weighted avg"]
+    assert t["header"] == ["method", "camera", "light ≈", "avg, exact variants", "avg, all ≈"]
     rows = {r[0]: r for r in t["rows"]}
-    assert rows["FullVLA"][1:] == ["33.3 (3)", "0.0 (1)", "25.0 (4)"]
-    assert rows["GloVLA"][1:] == ["100.0 (3)", "0.0 (1)", "75.0 (4)"]
-    assert rows["Δ (points)"][1:] == ["+66.7", "+0.0", "+50.0"]
+    assert rows["FullVLA"][1:] == ["33.3 (3)", "0.0 (1)", "33.3 (3)", "25.0 (4)"]
+    assert rows["GloVLA"][1:] == ["100.0 (3)", "0.0 (1)", "100.0 (3)", "75.0 (4)"]
+    assert rows["Δ (points)"][1:] == ["+66.7", "+0.0", "+66.7", "+50.0"]
     assert "1 error episodes left out" in t["title"]

@@ -13,7 +13,7 @@ B = "pick_up_the_milk_and_place_it_in_the_basket"
 def test_list_counts_axes_and_names_variants(plus_data, capsys):
     assert main(["plus", "list"]) == 0
     out = capsys.readouterr().out
-    assert "2518 variants, 1765 reproduced exactly" in out and "Camera Viewpoints" in out
+    assert "2518 variants: 1765 reproduced exactly, 753 approximately" in out and "Camera Viewpoints" in out
     assert main(["plus", "list", "--variants", "noise", "milk", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)["variants"]
     assert got and {(v["axis"], v["task"], v["exact"]) for v in got} == {("noise", B, True)}

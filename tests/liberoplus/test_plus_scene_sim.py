@@ -89,9 +89,59 @@ def test_layout_level_variant_starts_from_its_own_state(sim, plus_data):
     assert not sim.success()
 
 
-def test_approximate_axes_are_refused_by_name(sim, plus_data):
-    for suffix, piece in (("_light_3", "light scene"), ("_table_2", "textures"), ("_add_1", "new objects")):
-        with pytest.raises(SceneBuildError, match=f"{B}{suffix}.*{piece}"):
-            sim.reset(TASK, 0, scene=B + suffix)
+def test_light_variant_changes_both_cameras_and_the_model_lights(sim, plus_data):
+    from glovla.liberoplus.approx import sample_light
+
+    sim.reset(TASK, 0, warmup=False)
+    clean = sim.observe(pixels=True)
+    base = sim.raw_env.env.sim.model._model.light_diffuse.copy()
+    name = B + "_light_3"
+    sim.reset(TASK, 0, scene=name, warmup=False)
+    px = sim.observe(pixels=True)
+    raw = sim.raw_env.env.sim.model._model
+    light = sample_light(name)
+    np.testing.assert_allclose(raw.light_diffuse, base * light["scale"] * light["color"])
+    for cam in (K.IMAGE, K.WRIST_IMAGE):
+        assert np.abs(px[cam].astype(int) - clean[cam]).mean() > 3
+    assert not sim.scene.variant.exact
+
+
+def test_background_variant_retextures_the_floor_from_libero_files(sim, plus_data):
+    from glovla.liberoplus.approx import FLOOR_TEXTURE_NAME, pick_background, texture_pixels
+    from glovla.sim.libero_setup import libero_path
+
+    name = B + "_table_2"
+    sim.reset(TASK, 0, scene=name, warmup=False)
+    raw = sim.raw_env.env.sim.model._model
+    tid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_TEXTURE, FLOOR_TEXTURE_NAME)
+    w, h, adr = int(raw.tex_width[tid]), int(raw.tex_height[tid]), int(raw.tex_adr[tid])
+    file = pick_background(name, "table")[FLOOR_TEXTURE_NAME]
+    want = texture_pixels(f"{libero_path('assets')}/textures/{file}", w, h)
+    np.testing.assert_array_equal(raw.tex_data[adr:adr + w * h * 3], want.reshape(-1))
+    px = sim.observe(pixels=True)
+    sim.reset(TASK, 0, warmup=False)  # a fresh build: the clean floor again
+    raw = sim.raw_env.env.sim.model._model
+    assert not np.array_equal(raw.tex_data[adr:adr + w * h * 3], want.reshape(-1))
+    assert np.abs(px[K.IMAGE].astype(int) - sim.observe(pixels=True)[K.IMAGE]).mean() > 3
+
+
+def test_layout_add_variant_stands_substitutes_where_the_new_objects_stood(sim, plus_data):
+    name = B + "_add_3"
+    shipped = plus_data.layout_state("libero_object", name)
+    sim.reset(TASK, 0, scene=name, warmup=False)
+    scene = sim.scene
+    assert scene.added and all(new.rsplit("_", 1)[0] in
+                               ("cream_cheese", "bbq_sauce", "ketchup", "chocolate_pudding", "orange_juice",
+                                "tomato_sauce", "butter", "milk", "salad_dressing")
+                               for new in scene.added.values())
+    state = sim.get_state()
+    for qa, _z0, _q0 in scene._added_pose.values():
+        np.testing.assert_allclose(state[1 + qa:1 + qa + 2], shipped[1 + qa:1 + qa + 2])  # same x, y
+    np.testing.assert_allclose(state[1:1 + 9], shipped[1:1 + 9])  # the arm and gripper as shipped
+    goal = sim.raw_env.env.parsed_problem["goal_state"]
+    assert goal == [["in", "alphabet_soup_1", "basket_1_contain_region"]] and not sim.success()
+
+
+def test_a_variant_of_another_task_is_refused(sim, plus_data):
     with pytest.raises(SceneBuildError, match="belongs to task"):
         sim.reset("butter", 0, scene=B + "_light_3")

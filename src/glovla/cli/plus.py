@@ -32,11 +32,13 @@ def cmd_plus_list(args) -> int:
             print(f"{v.axis:<11} {'exact' if v.exact else 'approx':<7} {v.name}")
     counts = Counter(v.axis for v in variants)
     exact = Counter(v.axis for v in variants if v.exact)
-    print(f"{'axis':<11} {'LIBERO-Plus category':<22} {'variants':>8} {'built':>6}  reproduced")
+    print(f"{'axis':<11} {'LIBERO-Plus category':<22} {'variants':>8} {'exact':>6}  reproduced")
     for axis, (category, how) in AXES.items():
         if counts[axis]:
             print(f"{axis:<11} {category:<22} {counts[axis]:>8} {exact[axis]:>6}  {how}")
-    print(f"{len(variants)} variants, {sum(exact.values())} reproduced exactly and built here")
+    n_exact = sum(exact.values())
+    print(f"{len(variants)} variants: {n_exact} reproduced exactly, {len(variants) - n_exact} approximately "
+          f"(LIBERO's own assets in place of LIBERO-Plus's archive)")
     return 0
 
 

@@ -323,16 +323,18 @@ def to_latex(t: dict) -> str:
 
 # ------------------------------------------------------------------------------ LIBERO-Plus
 def table4(records: list[dict]) -> dict:
-    """Table IV: the LIBERO-Plus object suite per axis, both methods, and the average weighted by
+    """Table IV: the LIBERO-Plus object suite per axis, both methods, and the averages weighted by
     episodes per axis (LIBERO-Plus's convention: every variant one episode, all pooled).
 
-    One row per method: success % per axis with its episode count, then the weighted average;
-    a last row is GloVLA - FullVLA in points. Axes reproduced only approximately are marked
-    ``≈`` in the header (:data:`glovla.liberoplus.AXES`). Error records are left out and counted.
+    One row per method: success % per axis with its episode count, the weighted average over the
+    exactly reproduced variants alone, and over all; a last row is GloVLA - FullVLA in points.
+    Axes reproduced only approximately are marked ``≈`` in the header (layout: level files exact,
+    added objects approximate; :data:`glovla.liberoplus.AXES`). Error records are left out and counted.
     """
     from glovla.liberoplus import AXES, parse_variant
 
     acc: dict[tuple, list[bool]] = {}
+    exact: dict[str, list[bool]] = {}
     errors = 0
     for r in records:
         if r.get("suite") != "libero_plus_object":
@@ -340,24 +342,27 @@ def table4(records: list[dict]) -> dict:
         if r.get("error"):
             errors += 1
             continue
-        acc.setdefault((r["method"], parse_variant(r["scene"]).axis), []).append(bool(r["success"]))
+        v = parse_variant(r["scene"])
+        acc.setdefault((r["method"], v.axis), []).append(bool(r["success"]))
+        if v.exact:
+            exact.setdefault(r["method"], []).append(bool(r["success"]))
     axes = [a for a in AXES if any((m, a) in acc for m in METHODS)]
     header = ["method"] + [f"{a.replace('_', ' ')}{'' if AXES[a][1] == 'exact' else ' ≈'}" for a in axes]
-    header += ["weighted avg"]
+    header += ["avg, exact variants", "avg, all ≈"]
+
+    def pct(v):
+        return 100 * float(np.mean(v)) if v else None
+
     rates: dict[str, list] = {}
     body = []
     for m in METHODS:
-        cells, wins, n = [], 0, 0
-        for a in axes:
-            v = acc.get((m, a), [])
-            cells.append(f"{100 * np.mean(v):.1f} ({len(v)})" if v else "-")
-            wins, n = wins + sum(v), n + len(v)
-        avg = 100 * wins / n if n else None
-        rates[m] = [100 * np.mean(acc[(m, a)]) if acc.get((m, a)) else None for a in axes] + [avg]
-        body.append([METHOD_LABEL[m], *cells, f"{avg:.1f} ({n})" if avg is not None else "-"])
+        every = [x for a in axes for x in acc.get((m, a), [])]
+        rates[m] = [pct(acc.get((m, a), [])) for a in axes] + [pct(exact.get(m, [])), pct(every)]
+        counts = [len(acc.get((m, a), [])) for a in axes] + [len(exact.get(m, [])), len(every)]
+        body.append([METHOD_LABEL[m], *(f"{p:.1f} ({n})" if p is not None else "-" for p, n in zip(rates[m], counts))])
     body.append(["Δ (points)", *(_diff(f, g) for f, g in zip(rates[FULLVLA], rates[GLOVLA]))])
-    title = ("Table IV: LIBERO-Plus object suite, success % (episodes) per axis; weighted average over all "
-             "episodes; ≈ marks an axis reproduced approximately (layout: level files exact, added objects ≈)")
+    title = ("Table IV: LIBERO-Plus object suite, success % (episodes) per axis and weighted by episodes; "
+             "≈ marks what is reproduced approximately (layout: level files exact, added objects ≈)")
     if errors:
         title += f"; {errors} error episodes left out"
     return {"title": title, "header": header, "rows": body}

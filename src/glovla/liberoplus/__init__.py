@@ -9,11 +9,13 @@ from a fork of LIBERO:
 - :mod:`glovla.liberoplus.data` - the wheel's variant list, BDDL files, layout states, arm poses;
 - :mod:`glovla.liberoplus.camera` - the camera axis's agentview pose;
 - :mod:`glovla.liberoplus.noise` - the sensor-noise axis's image corruptions;
+- :mod:`glovla.liberoplus.approx` - light, background and layout-add, approximated with LIBERO's own assets;
 - :mod:`glovla.liberoplus.scene` - :class:`PlusScene`, a variant built for the simulator;
 - :mod:`glovla.liberoplus.registry` - variants by axis, task or name.
 
-Exact: camera, robot init, language, noise, layout-level. Light, background and layout-add need
-LIBERO-Plus's asset archive (not reachable from here) and are not built yet.
+Exact: camera, robot init, language, noise, layout-level (1765 variants). Light, background and
+layout-add need LIBERO-Plus's asset archive (not reachable from here): approximated, and labelled
+so (753 variants).
 
     from glovla.scenes import simulator
     sim = simulator()

@@ -22,8 +22,8 @@
 - **layout (level files)**: the variant's BDDL (regions moved) and its own start state.
 
 Light, background and layout-add variants need LIBERO-Plus's asset archive (scene XMLs,
-textures, new objects), which cannot be downloaded here; building one raises
-:class:`~glovla.challenge.SceneBuildError` naming the variant and the missing piece.
+textures, new objects), which cannot be downloaded here; they are approximated with LIBERO's own
+assets (:mod:`glovla.liberoplus.approx`) and labelled so (``Variant.exact`` is false).
 
 LIBERO-Plus evaluates each variant once, from init state 0 of its base task (a layout variant:
 from its own single state); here any of the base task's init states may be chosen.
@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from glovla.challenge.perturbations import SceneBuildError
+from glovla.liberoplus import approx as A
 from glovla.liberoplus.camera import FLOOR_AGENTVIEW_POS, FLOOR_AGENTVIEW_QUAT, camera_pose
 from glovla.liberoplus.variants import Variant, parse_variant
 from glovla.sim.tasks import TaskSpec, get_task
@@ -79,13 +80,6 @@ class PlusScene:
     def __init__(self, variant: Variant, task: TaskSpec, data=None):
         if task_of(variant) != task:
             raise SceneBuildError(f"variant {variant.name} belongs to task {variant.base}, not {task.name}")
-        if not variant.exact:
-            what = {"light": "the light scene XMLs", "background": "the table and background textures",
-                    "layout": "the new objects' assets"}[variant.axis]
-            raise SceneBuildError(
-                f"variant {variant.name}: the {variant.axis} axis needs {what} of LIBERO-Plus's asset "
-                f"archive, which cannot be downloaded here; it is not built (only camera, robot_init, "
-                f"language, noise and layout-level variants are)")
         if data is None:
             from glovla.liberoplus.data import default_data
 
@@ -94,6 +88,20 @@ class PlusScene:
         self.task = task
         self._bddl = data.bddl(SUITE, variant.bddl_stem) if variant.has_own_bddl else None
         self._state = data.layout_state(SUITE, variant.name) if variant.has_own_state else None
+        self._light = A.sample_light(variant.name) if variant.axis == "light" else None
+        self._background = (A.pick_background(variant.name, variant.background_kind)
+                            if variant.axis == "background" else {})
+        self.added: dict[str, str] = {}  # layout-add: {LIBERO-Plus object name: our substitute's}
+        if variant.added:
+            base = data.bddl(SUITE, variant.base)
+            subs = A.substitutes(self._bddl, [o.rsplit("_", 1)[0] for o in _object_names(base)])
+            taken = {}
+            for o in _object_names(base):
+                cat, _, n = o.rpartition("_")
+                taken[cat] = max(taken.get(cat, 0), int(n))
+            self._bddl, self.added = A.substitute_bddl(self._bddl, subs, taken)
+        self._added_pose: dict[str, tuple] = {}
+        self._light_orig: dict | None = None
         self._arm = data.arm_pose(variant.robot_init) if variant.robot_init else None
         self.instruction = bddl_instruction(self._bddl) if variant.axis == "language" else None
         self._cam_pose = camera_pose(variant.camera)
@@ -136,6 +144,28 @@ class PlusScene:
                 raise SceneBuildError(f"variant {self.variant.name}: its state has {self._state.size} values, "
                                       f"the built model needs {dim}")
         self._apply_camera(raw)
+        self._light_orig = A.remember_light(raw)
+        if self._light is not None:
+            A.apply_light(raw, self._light_orig, self._light)
+        if self._background:
+            from glovla.sim.libero_setup import libero_path
+
+            root = f"{libero_path('assets')}/textures"
+            imgs = {}
+            for tex, file in self._background.items():
+                tid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_TEXTURE, tex)
+                if tid < 0:
+                    raise SceneBuildError(f"variant {self.variant.name}: the built model has no texture {tex}")
+                imgs[tex] = A.texture_pixels(f"{root}/{file}", int(raw.tex_width[tid]), int(raw.tex_height[tid]))
+            A.replace_textures(raw, inner_env.sim._render_context_offscreen, imgs)
+        data = inner_env.sim.data
+        self._added_pose = {}
+        for new in self.added.values():  # where LIBERO's sampler put each substitute: its rest height
+            jid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_JOINT, f"{new}_joint0")
+            if jid < 0:
+                raise SceneBuildError(f"variant {self.variant.name}: substitute {new} has no free joint")
+            qa = int(raw.jnt_qposadr[jid])
+            self._added_pose[new] = (qa, float(data.qpos[qa + 2]), np.asarray(data.qpos[qa + 3:qa + 7]).copy())
 
     def _apply_camera(self, raw) -> None:
         pos, quat = self._cam_pose
@@ -169,7 +199,22 @@ class PlusScene:
         inner = env.env
         self._apply_camera(inner.sim.model._model)
         self._frames = 0
-        env.set_init_state(np.asarray(state, dtype=np.float64))
+        if self._light is not None:
+            A.apply_light(inner.sim.model._model, self._light_orig, self._light)
+        state = np.asarray(state, dtype=np.float64)
+        if self._added_pose:
+            state = self._place_substitutes(state)
+        env.set_init_state(state)
+        if self._added_pose:
+            from glovla.sim.bodies import penetrations
+
+            boxes = sim.body_boxes()
+            raw, data = inner.sim.model._model, inner.sim.data
+            bad = penetrations(raw, data, {n: boxes[n].geoms for n in self._added_pose}, depth=PENETRATION_M)
+            if bad:
+                a, b, dist = min(bad, key=lambda x: x[2])
+                raise SceneBuildError(f"variant {self.variant.name}: substitute {a} interpenetrates {b} by "
+                                      f"{-dist * 1000:.1f} mm where LIBERO-Plus's state puts its new object")
         if self._arm is not None:
             data = inner.sim.data
             data.qpos[self._arm_qpos] = self._arm
@@ -178,6 +223,29 @@ class PlusScene:
             # the OSC controller's nullspace target: robosuite sets it to the model's init_qpos
             # on env.reset(), which upstream is pose N
             inner.robots[0].controller.update_initial_joints(self._arm)
+
+
+    def _place_substitutes(self, state: np.ndarray) -> np.ndarray:
+        """The shipped state with each substitute at its new object's x, y and yaw, upright at its own rest height."""
+        from glovla.geometry import Rotation
+
+        state = state.copy()
+        for qa, z0, quat0 in self._added_pose.values():
+            q = state[1 + qa:1 + qa + 7]  # a view into ``state``
+            turn = A.yaw_of(q[3:7]) - A.yaw_of(quat0)
+            q[2] = z0
+            q[3:7] = (Rotation.about_z(turn) * Rotation.from_wxyz(quat0)).wxyz()
+        return state
+
+
+#: Deepest interpenetration of a layout-add substitute that a reset accepts, m.
+PENETRATION_M = 0.002
+
+
+def _object_names(bddl_text: str) -> list[str]:
+    """Object names declared in a BDDL's ``:objects`` block."""
+    m = re.search(r"\(:objects\s*\n(.*?)\n\s*\)", bddl_text, re.S)
+    return [ln.split(" - ")[0].strip() for ln in (m.group(1).splitlines() if m else []) if " - " in ln]
 
 
 @dataclass(frozen=True)

@@ -114,8 +114,10 @@ class Variant:
 
     @property
     def has_own_bddl(self) -> bool:
-        """Whether LIBERO-Plus ships a BDDL of its own for it (else the base task's is used)."""
-        return self.axis in ("language", "layout", "light", "background")
+        """Whether its BDDL differs from the base task's in what LIBERO reads: a rewritten
+        instruction or other objects and regions (light and background files differ only in a
+        problem name that points at LIBERO-Plus's scene XMLs; the base task's BDDL is used)."""
+        return self.axis in ("language", "layout")
 
     @property
     def has_own_state(self) -> bool:
