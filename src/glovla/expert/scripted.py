@@ -53,6 +53,10 @@ class ExpertConfig:
     min_fit_margin_m: float = 0.005
     min_clearance_m: float = 0.03  #: fingertip clearance to neighbours below which the expert yaws
     k_rot: float = 0.6  #: gain holding the start orientation, a_rot = clip(k_rot * err / 0.5 rad)
+    #: a start whose gripper axis is tilted from straight down by more than this (deg) is held
+    #: level instead (its heading kept): LIBERO's own starts tilt ~3 deg and are held as they are;
+    #: LIBERO-Plus's robot-init starts tilt up to ~33 deg, and a tilted hand misses flat boxes
+    level_above_deg: float = 10.0
     speed_range: tuple[float, float] = (0.7, 1.0)  #: cap on |a_xyz| per axis
     via_lateral_range: tuple[float, float] = (-0.06, 0.06)  #: via-point offset across the path, m
     via_height_range: tuple[float, float] = (0.0, 0.05)  #: via point above the start height, m
@@ -82,6 +86,18 @@ class ExpertConfig:
     close_min_steps: int = 3  #: steps the gripper closes before settling is tested
     release_steps: int = 12
     phase_budget: int = 60  #: no phase may take more steps than this
+
+
+def level_gripper(r: np.ndarray, above_deg: float) -> np.ndarray:
+    """``r`` (3, 3), turned so that its z axis (the gripper's approach axis) points straight down,
+    by the smallest rotation, if it is tilted by more than ``above_deg``; else ``r`` itself."""
+    z = r[:, 2]
+    down = np.array([0.0, 0.0, -1.0])
+    tilt = float(np.arccos(np.clip(z @ down, -1.0, 1.0)))
+    if tilt <= np.radians(above_deg):
+        return r
+    axis = np.cross(z, down)
+    return Rotation.from_axis_angle(axis / np.linalg.norm(axis), tilt).matrix() @ r
 
 
 _PHASES = ("via", "hover", "pregrasp", "descend", "close", "lift", "carry", "lower", "release", "retreat", "done")
@@ -214,7 +230,8 @@ class ScriptedExpert(BasePolicy):
         if self._r_hold is None:
             self._start = eef.copy()
             grasping_ahead = _PHASES.index(self.phase) <= _PHASES.index("pregrasp")
-            self._r_hold = (rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_cur
+            r_start = level_gripper(r_cur, c.level_above_deg)
+            self._r_hold = (rot_z(self._choose_yaw(obs)) if grasping_ahead else np.eye(3)) @ r_start
         rot = np.clip(c.k_rot * rotvec_between(self._r_hold, r_cur) / K.OSC_ROT_SCALE_RAD, -1.0, 1.0)
         tg = self._targets(obs)
         fingers = np.asarray(obs[K.GRIPPER_QPOS], dtype=float)
