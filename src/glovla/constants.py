@@ -21,6 +21,10 @@ GRIPPER_QPOS = "gripper_qpos"  #: (2,) float, m, the two finger joint positions 
 OBJECT_CENTER = "object_center"  #: (3,) float, m, target-object center c_o (c_hat_o in sim)
 BASKET_CENTER = "basket_center"  #: (3,) float, m, basket center c_b (c_hat_b in sim)
 PROMPT = "prompt"  #: str, the language instruction
+#: (3,) float, m: the simulator's true centers c_o, c_b, kept beside a localizer's estimates (for
+#: the records' localization error; controllers read OBJECT_CENTER / BASKET_CENTER only)
+TRUE_OBJECT_CENTER = "true_object_center"
+TRUE_BASKET_CENTER = "true_basket_center"
 
 PIXEL_KEYS = (IMAGE, WRIST_IMAGE)
 

@@ -331,3 +331,23 @@ def radial_profile(points_xy: np.ndarray, center: np.ndarray) -> np.ndarray:
 def rotation_2d(angle: float) -> np.ndarray:
     """Rotation matrix (2, 2) by ``angle`` rad in the floor plane."""
     return np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+
+
+# ---------------------------------------------------------------------------------- cameras
+#: MuJoCo's camera frame (x right, y up, looking along -z) -> OpenCV's (x right, y down, z forward).
+MUJOCO_TO_OPENCV = np.diag([1.0, -1.0, -1.0])
+
+
+def pinhole_intrinsics(fovy_deg: float, width: int, height: int) -> np.ndarray:
+    """Pinhole intrinsics (3, 3) of a MuJoCo camera with vertical field of view ``fovy_deg``
+    (square pixels, principal point at the image center; pixel (u, v) = (column, row), rows top-down)."""
+    f = 0.5 * height / np.tan(np.radians(fovy_deg) / 2)
+    return np.array([[f, 0.0, width / 2], [0.0, f, height / 2], [0.0, 0.0, 1.0]])
+
+
+def camera_to_world(cam_xpos, cam_xmat) -> np.ndarray:
+    """(4, 4) pose of the OpenCV camera frame in the world, from MuJoCo's ``cam_xpos`` (3,) and ``cam_xmat`` (9,)."""
+    t = np.eye(4)
+    t[:3, :3] = np.asarray(cam_xmat, dtype=np.float64).reshape(3, 3) @ MUJOCO_TO_OPENCV
+    t[:3, 3] = np.asarray(cam_xpos, dtype=np.float64)
+    return t

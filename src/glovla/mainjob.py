@@ -68,6 +68,8 @@ class MainJobConfig:
         demos: expert demos per task for from_scratch.
         train_steps: training steps per policy for from_scratch.
         image_size: camera image side for from_scratch demos and policies, pixels.
+        localizer: GloVLA's localizer spec (``privileged``, ``noisy:SIGMA_CM``, ``depth``,
+            ``segmenter://HOST:PORT``; see glovla.localization).
     """
 
     run: RunConfig = DEFAULT_RUN
@@ -78,6 +80,7 @@ class MainJobConfig:
     demos: int = 10
     train_steps: int = 400
     image_size: int = POLICY_IMAGE_SIZE
+    localizer: str = "privileged"
 
     def __post_init__(self):
         if not 1 <= self.run.episodes <= 50:
@@ -162,7 +165,8 @@ def run(cfg: MainJobConfig) -> int:
     specs = {FULLVLA: f"ckpt:{ckpt / 'full'}", GLOVLA: f"ckpt:{ckpt}"}
     jobs = []
     for method, spec in specs.items():
-        jobs += plan(tasks, 1, cfg.run.episodes, method, spec, cfg.run.seed, size, scenes=scenes)
+        jobs += plan(tasks, 1, cfg.run.episodes, method, spec, cfg.run.seed, size, scenes=scenes,
+                     localizer=cfg.localizer)
     order = {s: i for i, s in enumerate(scenes)}
     t_order = {t.short_name: i for i, t in enumerate(tasks)}
     # one build per (task, scene) and worker, mostly

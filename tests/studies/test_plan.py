@@ -75,3 +75,34 @@ def test_eq12_predicts_which_offsets_leave_the_shipped_clips(tmp_path):
     assert {v for (n, _), v in pred.items() if n == "study_offsets_rho_o"} == {"covered"}
     assert {v for (n, _), v in pred.items() if n in ("study_offsets_rho_b", "study_offsets_z_p")} == {"covered"}
     assert tables["study_offsets_z_g"]["rows"][0][3] == "-"  # no records yet
+
+
+def test_the_localization_study_has_one_noisy_cell_per_sigma_over_the_chosen_tasks():
+    from glovla.studies.plan import SIGMAS_CM, StudyConfig, build
+
+    plan = build(StudyConfig("localization", policy="ckpt:x", conditions=("clean",), episodes=20))
+    assert [c.localizer for c in plan.cells] == [f"noisy:{s:g}" for s in SIGMAS_CM]
+    assert plan.episodes == 6 * 20
+    every = build(StudyConfig("localization", task="all", policy="ckpt:x", conditions=("clean",), episodes=20))
+    assert every.episodes == 6 * 10 * 20
+    with pytest.raises(ValueError, match="needs --policy"):
+        build(StudyConfig("localization"))
+    with pytest.raises(KeyError):
+        StudyConfig("offsets", task="all")  # 'all' tasks only for the localization study
+    with pytest.raises(ValueError, match="sigmas"):
+        StudyConfig("localization", sigmas=(-1.0,))
+
+
+def test_eq12_coverage_of_a_3d_gaussian_error():
+    import math
+
+    from glovla.studies.tables import chi3_cdf, predicted_coverage
+
+    assert chi3_cdf(1.0, 1.0) == pytest.approx(math.erf(1 / math.sqrt(2)) - math.sqrt(2 / math.pi) * math.exp(-0.5))
+    assert chi3_cdf(0.05, 0.0) == 1.0 and chi3_cdf(0.0, 0.01) == 0.0
+    assert chi3_cdf(10.0, 1.0) == pytest.approx(1.0)
+    margins = {"grasp": 0.05, "place": 0.10}
+    assert predicted_coverage(0.0, margins) == 1.0
+    s = 0.02 * math.sqrt(1 + 1 / 16)
+    assert predicted_coverage(0.02, margins) == pytest.approx(chi3_cdf(0.05, s) * chi3_cdf(0.10, s))
+    assert predicted_coverage(0.02, {"grasp": None, "place": 0.1}) is None

@@ -65,3 +65,18 @@ def test_a_tiny_data_efficiency_study_survives_kill_9(tmp_path):
     assert (out / "report" / "plots" / "study_data_efficiency.png").stat().st_size > 1000
     left = [str(p.relative_to(out)) for p in out.rglob("*") if p.name.endswith(".tmp") or ".shards-" in str(p)]
     assert left == []
+
+
+def test_a_tiny_localization_study_records_errors_per_sigma(tmp_path, capsys):
+    argv = ["study", "localization", "--policy", "oracle", "--sigmas", "0", "8", "--task", "milk",
+            "--conditions", "clean", "--episodes", "1", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    recs = _records(tmp_path / "eval" / "records.jsonl")
+    assert {r["policy_id"] for r in recs} == {"oracle|localizer=noisy:0", "oracle|localizer=noisy:8"}
+    big = next(r for r in recs if r["localizer"] == "noisy:8")
+    assert all(h["localization_error"] > 0 for h in big["handoffs"])
+    rows = json.loads((tmp_path / "report" / "tables.json").read_text())["study_localization"]["rows"]
+    assert [r[0] for r in rows] == ["0", "8"] and [r[1] for r in rows] == ["1", "1"]
+    assert rows[0][3] == "0.0 / 0.0"  # sigma 0: no error
+    assert rows[1][6] == "-"  # the oracle policies have no clip radii: no Eq. 12 prediction
+    assert (tmp_path / "report" / "plots" / "study_localization.png").stat().st_size > 1000

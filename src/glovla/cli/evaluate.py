@@ -90,7 +90,8 @@ def cmd_eval(args) -> int:
         for g_tasks, g_scenes, runs, episodes in groups:
             jobs += plan(g_tasks, runs, episodes, method, spec, run.seed, size,
                          scenes=g_scenes, transport=transport, first_run=args.first_run,
-                         corruption=args.corruption, render_profile=args.render_profile, target=args.target)
+                         corruption=args.corruption, render_profile=args.render_profile, target=args.target,
+                         localizer=args.localizer)
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address, video_format=args.video_format)
     summary = summarize(records)
@@ -150,7 +151,7 @@ def cmd_rollout(args) -> int:
     size = image_size_for(args.method, args.policy, args.image_size)
     seed = episode_seed(args.seed, task.index, args.init)
     cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**transport_overrides(args.transport)),
-                        record_video=bool(args.video), target=args.target)
+                        record_video=bool(args.video), target=args.target, localizer=args.localizer)
     with simulator(SimConfig(image_size=size)) as sim:
         policies = make_policies(args.method, args.policy, sim, seed=seed)
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
@@ -178,6 +179,9 @@ def cmd_rollout(args) -> int:
 TARGET_HELP = ("GloVLA's target identification: privileged (the BDDL goal's object, the paper's "
                "simulation setting) or language (the object the instruction names; none or another: "
                "a failure)")
+LOCALIZER_HELP = ("GloVLA's object localization (c_hat): privileged (the simulator's centers; default), "
+                  "noisy:SIGMA_CM (seeded bias + jitter), depth (segmentation render + RGB-D back-projection) "
+                  "or segmenter://HOST:PORT (masks from a segmentation server)")
 TRANSPORT_HELP = "transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150"
 
 
@@ -213,6 +217,7 @@ def register(sub) -> None:
                          "reference (robosuite's renderer) or fast (no anti-aliasing: other pixels; its "
                          "episodes are kept apart in the tables as policy '...|render=fast')")
     ev.add_argument("--target", default=DEFAULT_IDENTIFIER, choices=list(IDENTIFIERS), help=TARGET_HELP)
+    ev.add_argument("--localizer", default="privileged", metavar="SPEC", help=LOCALIZER_HELP)
     ev.add_argument("--eta", type=float, default=0.0, metavar="M",
                     help="bound on the center estimate's error for the Eq. 12 coverage check, m "
                          "(default 0: the simulator's centers are exact)")
@@ -236,6 +241,7 @@ def register(sub) -> None:
     ro.add_argument("--scene", help="LIBERO-Challenge scene id, a scene file (FILE.json) or a LIBERO-Plus "
                     "variant name (default: clean)")
     ro.add_argument("--target", default=DEFAULT_IDENTIFIER, choices=list(IDENTIFIERS), help=TARGET_HELP)
+    ro.add_argument("--localizer", default="privileged", metavar="SPEC", help=LOCALIZER_HELP)
     ro.add_argument("--seed", type=int, default=0)
     ro.add_argument("--image-size", type=int, default=None)
     ro.add_argument("--transport", nargs="*", metavar="NAME=VALUE", help=TRANSPORT_HELP)

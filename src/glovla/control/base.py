@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Protocol, TypedDict, runtime_checkable
+from typing import NotRequired, Protocol, TypedDict, runtime_checkable
 
 import numpy as np
 
@@ -37,7 +37,9 @@ class ModeExit(TypedDict):
 class Handoff(TypedDict):
     """One exit of the transport controller (approach or transport), Eqs. 7-9 and 12: the end
     effector ``p_ee``, the handoff point ``target`` = c_hat + delta and the center ``center``
-    (m, world frame), ``error`` = ||p_ee - target|| and ``center_distance`` = ||p_ee - c_hat|| (m)."""
+    (m, world frame), ``error`` = ||p_ee - target|| and ``center_distance`` = ||p_ee - c_hat|| (m);
+    with a localizer other than the privileged one also ``true_center`` c and
+    ``localization_error`` = ||c_hat - c|| (m)."""
 
     t: int
     mode: str
@@ -47,6 +49,8 @@ class Handoff(TypedDict):
     center: list
     error: float
     center_distance: float
+    true_center: NotRequired[list]
+    localization_error: NotRequired[float]
 
 
 @dataclass(frozen=True)

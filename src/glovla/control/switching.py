@@ -26,7 +26,7 @@ import enum
 
 import numpy as np
 
-from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER
+from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER, TRUE_BASKET_CENTER, TRUE_OBJECT_CENTER
 from glovla.control.chunking import ChunkBroker
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
 from glovla.policies.base import Policy
@@ -159,12 +159,18 @@ class HybridPolicy:
             if self.mode in (Mode.APP, Mode.TRANS):
                 p_ee, target = _vec3(obs, EEF_POS), self._target(obs)
                 center = _vec3(obs, OBJECT_CENTER if self.mode is Mode.APP else BASKET_CENTER)
-                self.handoffs.append({
+                handoff = {
                     "mode": self.mode.value, "t": self.t, "p_ee": p_ee.tolist(), "target": target.tolist(),
                     "error": float(np.linalg.norm(p_ee - target)), "guard": guard,
                     # ||p_ee - c_hat_j||: the left side of Eq. 12 (c_hat = c in simulation)
                     "center": center.tolist(), "center_distance": float(np.linalg.norm(p_ee - center)),
-                })
+                }
+                true_key = TRUE_OBJECT_CENTER if self.mode is Mode.APP else TRUE_BASKET_CENTER
+                if true_key in obs:  # a localizer's estimate: keep its error ||c_hat_j - c_j|| (Eq. 12)
+                    truth = _vec3(obs, true_key)
+                    handoff["true_center"] = truth.tolist()
+                    handoff["localization_error"] = float(np.linalg.norm(center - truth))
+                self.handoffs.append(handoff)
             self.exits.append({"t": self.t, "mode": self.mode.value, "guard": guard})
             self.mode = _NEXT[self.mode]
             self.t_mode = self.t

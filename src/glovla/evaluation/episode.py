@@ -27,6 +27,8 @@ from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
 from glovla.evaluation.records import EpisodeRecord
 from glovla.grounding import DEFAULT_IDENTIFIER, Target, get_identifier
+from glovla.localization import make_localizer
+from glovla.localization.base import DEFAULT_LOCALIZER, apply_estimate
 from glovla.policies.base import Policy
 from glovla.policies.wrappers import TimedPolicy
 from glovla.scenes import suite_of
@@ -45,6 +47,8 @@ class EpisodeConfig:
         record_video: render the agentview on every step and return the frames.
         target: GloVLA's target identifier (:data:`glovla.grounding.IDENTIFIERS`): which object
             the instruction asks for, and so its grasp instruction ell_g.
+        localizer: GloVLA's localizer spec (:mod:`glovla.localization`): where the controller
+            thinks the target and the basket are (c_hat); FullVLA reads no centers.
     """
 
     method: str = K.GLOVLA
@@ -52,11 +56,13 @@ class EpisodeConfig:
     max_steps: int | None = None
     record_video: bool = False
     target: str = DEFAULT_IDENTIFIER
+    localizer: str = DEFAULT_LOCALIZER
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
         get_identifier(self.target)  # an unknown name lists the valid ones
+        make_localizer(self.localizer)  # a bad spec names the valid forms
 
 
 def _hybrid(task, policies: dict[str, Policy], transport: TransportConfig, instruction: str,
@@ -131,20 +137,38 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
             max_steps = 0
         ctrl = build_controller(config.method, task, timed, config.transport, instruction,
                                 target if target is None or target.object_name is not None else None)
+        # the localizer (GloVLA only; the privileged one is the observation itself)
+        loc = make_localizer(config.localizer) if CONTROLLERS[config.method][2] else None
+        if loc is not None and loc.spec == DEFAULT_LOCALIZER:
+            loc = None
+        est, est_t = None, -1
+        if loc is not None:
+            record.localizer = loc.spec
+            loc.reset(sim, seed)
+
+        def localized(o):  # a new estimate every ``period`` steps (once per step at most)
+            nonlocal est, est_t
+            if loc is None:
+                return o
+            if est is None or (sim.t != est_t and sim.t % loc.period == 0):
+                est, est_t = loc.localize(o, sim), sim.t
+            return apply_estimate(o, est)
+
+        obs = localized(obs)
         ctrl.reset(obs)
         while sim.t < max_steps and not success:
             ctrl.advance(obs, success)
             if ctrl.done:
                 break
             if ctrl.needs_pixels():
-                obs = sim.observe(pixels=True)
+                obs = localized(sim.observe(pixels=True))
                 if config.record_video:
                     frames.append(obs[K.IMAGE])
             elif config.record_video:  # a frame for the video only: not counted as a policy render
                 frames.append(sim.render(sim.config.agentview_camera))
                 video_renders += 1
             sim.step(ctrl.act(obs))
-            obs = sim.observe()
+            obs = localized(sim.observe())
             success = sim.success()
         record.success = bool(success)
     except Exception as exc:  # recorded, never silently counted as a plain failure

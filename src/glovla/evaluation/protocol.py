@@ -23,6 +23,8 @@ from glovla.evaluation.records import EpisodeRecord, package_versions, read_reco
 from glovla.expert.rollout import episode_seed
 from glovla.grounding import DEFAULT_IDENTIFIER, get_identifier
 from glovla.io import JsonlStore
+from glovla.localization import make_localizer
+from glovla.localization.base import DEFAULT_LOCALIZER
 from glovla.parallel import rss_mb, run_jobs, worker_state
 from glovla.scenes import is_scene_file, suite_of
 from glovla.sim import get_task
@@ -92,16 +94,19 @@ class RecordStore(JsonlStore):
 
 
 def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: str | None = None,
-                 render_profile: str = DEFAULT_PROFILE, target: str = DEFAULT_IDENTIFIER) -> str:
+                 render_profile: str = DEFAULT_PROFILE, target: str = DEFAULT_IDENTIFIER,
+                 localizer: str = DEFAULT_LOCALIZER) -> str:
     """The ``policy_id`` of records: the spec (without remote client settings) and whatever
     changes what the policies do or see (transport overrides, a corruption, a rendering profile
-    with other pixels, a target identifier other than the privileged one), so that such
-    episodes never mix in a table."""
+    with other pixels, a target identifier or localizer other than the privileged one), so that
+    such episodes never mix in a table."""
     from glovla.policies.factory import spec_identity
 
     policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
     if target != DEFAULT_IDENTIFIER:
         policy_id += f"|target={target}"
+    if localizer != DEFAULT_LOCALIZER:
+        policy_id += f"|localizer={localizer}"
     if corruption is not None:
         policy_id += f"|corruption={corruption}"
     render_profile_of(render_profile)  # ValueError naming the profiles
@@ -113,7 +118,7 @@ def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: st
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
          scenes=(None,), transport: dict | None = None, first_run: int = 0,
          corruption: str | None = None, render_profile: str = DEFAULT_PROFILE,
-         target: str = DEFAULT_IDENTIFIER) -> list[dict]:
+         target: str = DEFAULT_IDENTIFIER, localizer: str = DEFAULT_LOCALIZER) -> list[dict]:
     """Episode jobs: per task and scene, runs ``first_run`` .. ``first_run + runs - 1`` of
     ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``).
 
@@ -122,7 +127,8 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     ``render_profile``: :data:`~glovla.sim.render.PROFILES` name; one whose pixels differ from
     the reference renderer's (``fast``) joins the policy id, so its episodes never mix with
     others in a table.
-    ``target``: GloVLA's target identifier (:mod:`glovla.grounding`); FullVLA has none."""
+    ``target``: GloVLA's target identifier (:mod:`glovla.grounding`) and ``localizer`` its
+    localizer spec (:mod:`glovla.localization`); FullVLA has neither."""
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
     if runs < 1 or episodes < 1:
@@ -137,9 +143,10 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     # (every field, defaults included) decides whether an old record counts as done, so records
     # made under other defaults are run again rather than mixed in
     get_identifier(target)  # an unknown name lists the valid ones
+    localizer = make_localizer(localizer).spec  # a bad spec names the forms; one spelling per localizer
     if method != GLOVLA:
-        target = DEFAULT_IDENTIFIER  # FullVLA reads the instruction itself
-    policy_id = policy_id_of(policy_spec, transport, corruption, render_profile, target)
+        target, localizer = DEFAULT_IDENTIFIER, DEFAULT_LOCALIZER  # FullVLA reads the instruction itself
+    policy_id = policy_id_of(policy_spec, transport, corruption, render_profile, target, localizer)
     resolved = resolved_transport(transport)
     for task in tasks:
         task = get_task(task)
@@ -156,7 +163,7 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
                                  "transport": dict(transport or {}), "transport_config": resolved,
                                  "corruption": corruption, "render_profile": render_profile,
-                                 "target": target})
+                                 "target": target, "localizer": localizer})
     return jobs
 
 
@@ -194,7 +201,8 @@ def eval_job(job: dict) -> dict:
 
     video = job.get("video")  # path relative to the output directory, or None
     cfg = EpisodeConfig(method=job["method"], transport=TransportConfig(**job.get("transport", {})),
-                        record_video=bool(video), target=job.get("target", DEFAULT_IDENTIFIER))
+                        record_video=bool(video), target=job.get("target", DEFAULT_IDENTIFIER),
+                        localizer=job.get("localizer", DEFAULT_LOCALIZER))
     rec = run_episode(sim, job["task"], job["init_index"], policies, cfg,
                       seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
     frames = rec.pop("video", None)

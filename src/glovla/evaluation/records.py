@@ -13,7 +13,8 @@ Schema versions:
 - 2: ``schema`` = 2; every field of :class:`EpisodeRecord` present.
 - 3: adds ``instruction`` (the episode's language instruction; ``None`` before: the task's) and
   ``target`` (GloVLA's target identification, :meth:`glovla.grounding.Target.to_dict`; ``None``
-  for FullVLA and before: the task's object, by the privileged identifier).
+  for FullVLA and before: the task's object, by the privileged identifier), and ``localizer``
+  (GloVLA's localizer spec when not the privileged one; ``None``: the simulator's centers).
 """
 
 from __future__ import annotations
@@ -61,6 +62,8 @@ class EpisodeRecord:
 
     Language: ``instruction`` (the episode's instruction: the task's, or a scene's rewritten one),
     ``target`` (GloVLA: ``{"by", "object"[, "reason"]}`` from :mod:`glovla.grounding`).
+    Localization: ``localizer`` (GloVLA's spec, ``None`` = privileged); each handoff then also
+    holds ``true_center`` and ``localization_error`` (m).
     """
 
     suite: str
@@ -92,6 +95,7 @@ class EpisodeRecord:
     versions: dict = field(default_factory=dict)
     instruction: str | None = None
     target: dict | None = None
+    localizer: str | None = None
     traceback: str | None = None
     schema: int = SCHEMA
 

@@ -512,6 +512,44 @@ class LiberoSim:
         self.renders += 1
         return np.ascontiguousarray(img[::-1, ::-1])
 
+    def render_depth_segmentation(self, camera: str, size: int | None = None) -> dict:
+        """A depth map and a segmentation of one camera, with its calibration (for localizers).
+
+        Returns ``rgb`` (S, S, 3) uint8, ``depth`` (S, S) float m (z-depth along the optical axis), ``body`` (S, S) int:
+        the top-level body (``model.body_rootid``) each pixel shows, -1 for none; ``K`` (3, 3)
+        pinhole intrinsics and ``cam_to_world`` (4, 4), both in OpenCV's convention (x right,
+        y down, z forward; rows top-down, unlike :meth:`render`'s 180-degree turn). Two renders,
+        counted in :attr:`renders`.
+        """
+        size = int(size or self.config.image_size)
+        inner = self.raw_env.env
+        msim = inner.sim
+        self.renderer.ctx.gl_ctx.make_current()
+        rgb, depth = msim.render(size, size, camera_name=camera, depth=True)
+        seg = msim.render(size, size, camera_name=camera, segmentation=True)
+        self.renders += 2
+        model = msim.model._model
+        extent = float(model.stat.extent)
+        near, far = model.vis.map.znear * extent, model.vis.map.zfar * extent
+        depth_m = near / (1.0 - np.asarray(depth, dtype=np.float64) * (1.0 - near / far))
+        import mujoco
+
+        objtype, objid = seg[..., 0], seg[..., 1]
+        is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
+        body = np.full(objid.shape, -1, dtype=np.int64)
+        gid = objid[is_geom].astype(np.int64)
+        body[is_geom] = model.body_rootid[model.geom_bodyid[gid]]
+        cam = model.camera(camera).id
+        from glovla.geometry import camera_to_world, pinhole_intrinsics
+
+        return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m[::-1].copy(), "body": body[::-1].copy(),
+                "K": pinhole_intrinsics(float(model.cam_fovy[cam]), size, size),
+                "cam_to_world": camera_to_world(msim.data.cam_xpos[cam], msim.data.cam_xmat[cam])}
+
+    def body_id(self, object_name: str) -> int:
+        """MuJoCo body id of a LIBERO object (``butter_1``), as :meth:`render_depth_segmentation` labels it."""
+        return int(self.raw_env.env.obj_body_id[object_name])
+
     def observe(self, pixels: bool = False) -> dict:
         """The observation dict; keys and units in :mod:`glovla.constants`.
 

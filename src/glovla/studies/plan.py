@@ -21,9 +21,11 @@ from glovla.constants import CLEAN_SCENE, FULLVLA, GLOVLA
 CONDITIONS = (CLEAN_SCENE, "clutter-1", "distraction-1", "obstruction-1", "illumination-1", "visual-shift-1")
 
 #: Study names (the ``glovla study`` subcommands).
-STUDIES = ("data-efficiency", "radius", "offsets")
+STUDIES = ("data-efficiency", "radius", "offsets", "localization")
 
 #: Fig. 5's radius pairs (r_o, r_b), cm.
+#: localization: the noisy localizer's sigma per cell, cm (``noisy:SIGMA``)
+SIGMAS_CM = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)
 RADIUS_PAIRS_CM = ((10, 10), (10, 15), (10, 20), (10, 25), (15, 20), (20, 20), (25, 20), (30, 20))
 
 #: Fig. 6: per handoff parameter, its step lambda (m) and the levels (multiples of lambda).
@@ -73,7 +75,9 @@ class StudyConfig:
         levels: offsets: the levels to run, multiples of each parameter's lambda (empty: Fig. 6's).
         pairs: radius: the (r_o, r_b) pairs to run, as ``"10,20"`` in cm (empty: Fig. 5's eight).
         demo_counts: data-efficiency: the numbers of source demos (the paper's 10, 30, 50).
-        out: output directory (resumed).
+        sigmas: localization: the noisy localizer's sigmas, cm (empty: 0, 0.5, 1, 2, 4, 8).
+        out: output directory (resumed). The localization study also takes ``task`` ``all``
+            (the ten tasks).
     """
 
     study: str
@@ -92,6 +96,7 @@ class StudyConfig:
     levels: tuple[int, ...] = ()
     pairs: tuple[str, ...] = ()
     demo_counts: tuple[int, ...] = DEMO_COUNTS
+    sigmas: tuple[float, ...] = ()
     out: str = ""
 
     def __post_init__(self):
@@ -99,7 +104,10 @@ class StudyConfig:
 
         if self.study not in STUDIES:
             raise ValueError(f"unknown study {self.study!r}; valid: {', '.join(STUDIES)}")
-        get_task(self.task)
+        if not (self.study == "localization" and self.task == "all"):
+            get_task(self.task)
+        if any(not (s >= 0) for s in self.sigmas):
+            raise ValueError(f"sigmas must be >= 0 cm, got {self.sigmas}")
         if not self.conditions:
             raise ValueError("at least one condition (scene) is needed")
         if self.axis not in OFFSET_AXES:
@@ -116,6 +124,14 @@ class StudyConfig:
         if self.study == "data-efficiency" and self.num_demos < max(self.demo_counts):
             raise ValueError(f"the data-efficiency study takes the first {max(self.demo_counts)} demos; "
                              f"num_demos is {self.num_demos}")
+
+    def tasks(self) -> list[str]:
+        """The tasks every cell is evaluated on (``all``: the ten, localization study only)."""
+        if self.task == "all":
+            from glovla.sim import task_names
+
+            return task_names()
+        return [self.task]
 
     def radius_pairs(self) -> tuple[tuple[int, int], ...]:
         """The (r_o, r_b) pairs, cm."""
@@ -148,12 +164,14 @@ class Step:
 class Cell:
     """One setting of a study for one method. ``label`` names it (``{"demos": 10}``,
     ``{"r_o_cm": 10, "r_b_cm": 20}``, ``{"param": "rho_o", "level": -8}``); ``policy`` is the spec
-    its episodes use (paths relative to the study's directory start with ``@/``)."""
+    its episodes use (paths relative to the study's directory start with ``@/``); ``transport``
+    its transport overrides and ``localizer`` its localizer spec."""
 
     label: Mapping
     method: str
     policy: str
     transport: Mapping = field(default_factory=dict)
+    localizer: str = "privileged"
 
     def key(self) -> str:
         return ",".join(f"{k}={v}" for k, v in self.label.items()) + f"|{self.method}"
@@ -167,12 +185,13 @@ class Plan:
 
     @property
     def episodes(self) -> int:
-        """Evaluation episodes: cells x conditions x runs x episodes."""
-        return len(self.cells) * len(self.config.conditions) * self.config.runs * self.config.episodes
+        """Evaluation episodes: cells x tasks x conditions x runs x episodes."""
+        c = self.config
+        return len(self.cells) * len(c.tasks()) * len(c.conditions) * c.runs * c.episodes
 
     def eval_cost_s(self, workers: int = 1) -> float:
         c = self.config
-        per_cell = len(c.conditions) * c.runs * c.episodes
+        per_cell = len(c.tasks()) * len(c.conditions) * c.runs * c.episodes
         return sum(COST_S["episode"][cell.method] * per_cell for cell in self.cells) / max(1, workers)
 
     def cost_s(self, workers: int = 1) -> float:
@@ -238,6 +257,11 @@ def build(c: StudyConfig) -> Plan:
                 seen.add("base" if level == 0 else (param, level))
                 label = {"param": "base" if level == 0 else param, "level": level}
                 cells.append(Cell(label, GLOVLA, c.policy, over))
+    elif c.study == "localization":
+        if not c.policy:
+            raise ValueError("the localization study needs --policy (a GloVLA policy set)")
+        for sigma in c.sigmas or SIGMAS_CM:
+            cells.append(Cell({"sigma_cm": sigma}, GLOVLA, c.policy, localizer=f"noisy:{sigma:g}"))
     elif c.study == "radius":
         pre, src = _recorded(c, c.num_demos)
         steps += pre
@@ -277,11 +301,14 @@ def describe(plan: Plan, workers: int = 1) -> str:
     for i, s in enumerate(plan.steps, 1):
         what = ", ".join(f"{k}={v}" for k, v in s.args.items())
         lines.append(f"  step {i:>2}  {s.kind:<8} {s.dir:<32} {what}  (~{s.cost_s / 60:.0f} min)")
-    lines.append(f"  eval     {len(plan.cells)} cells x {len(c.conditions)} conditions x {c.runs * c.episodes} "
+    ntask = len(c.tasks())
+    tasks = f"{ntask} tasks x " if ntask > 1 else ""
+    lines.append(f"  eval     {len(plan.cells)} cells x {tasks}{len(c.conditions)} conditions x {c.runs * c.episodes} "
                  f"episodes = {plan.episodes} episodes (~{plan.eval_cost_s(workers) / 60:.0f} min on {workers} "
                  f"worker(s))")
     for cell in plan.cells:
-        over = ", ".join(f"{k}={v}" for k, v in cell.transport.items())
+        over = ", ".join([f"{k}={v}" for k, v in cell.transport.items()]
+                         + ([f"localizer={cell.localizer}"] if cell.localizer != "privileged" else []))
         lines.append(f"    cell {cell.key():<36} {cell.policy}" + (f"  [{over}]" if over else ""))
     lines.append(f"estimated total: ~{plan.cost_s(workers) / 3600:.1f} h on {workers} worker(s) "
                  f"(2-core rates; a step already done costs nothing)")

@@ -89,10 +89,36 @@ def plot_data_efficiency(plan, stats, out) -> Path:
     return save_figure(fig, out)
 
 
+def plot_localization(plan, records, study_dir, out) -> Path:
+    """GloVLA success vs the measured median approach localization error, with Eq. 12's prediction."""
+    from glovla.studies.tables import localization_rows
+
+    plt = pyplot()
+    rows = [r for r in localization_rows(plan, records, study_dir) if r["success"] is not None]
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    x = [100 * (r["error_app_median"] or 0.0) for r in rows]
+    ax.plot(x, [r["success"] for r in rows], "o-", label="measured success")
+    base = next((r["success"] for r in rows if r["sigma_cm"] == 0), None)
+    if base is not None and all(r["coverage_predicted"] is not None for r in rows):
+        ax.plot(x, [base * r["coverage_predicted"] / 100 for r in rows], "s--",
+                label="predicted: success(0) x Eq. 12 coverage")
+    for xi, r in zip(x, rows):
+        ax.annotate(f"σ={r['sigma_cm']:g}", (xi, r["success"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("median localization error at the approach handoff, cm")
+    ax.set_ylabel("success, %")
+    ax.set_ylim(-5, 105)
+    ax.legend(fontsize=8)
+    ax.set_title(f"Localization error, {plan.config.task}")
+    fig.tight_layout()
+    return save_figure(fig, out)
+
+
 def study_plots(study_dir, records: list[dict], out_dir) -> list[Path]:
     plan = load_plan(study_dir)
-    stats = cell_stats(plan, records, study_dir)
     out_dir = Path(out_dir)
+    if plan.config.study == "localization":
+        return [plot_localization(plan, records, study_dir, out_dir / "study_localization.png")]
+    stats = cell_stats(plan, records, study_dir)
     if plan.config.study == "offsets":
         return [plot_offsets(plan, stats, out_dir / "study_offsets.png")]
     if plan.config.study == "radius":

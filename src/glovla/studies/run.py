@@ -104,16 +104,18 @@ def eval_jobs(plan: Plan, out: Path) -> list[dict]:
     for cell in plan.cells:
         spec = resolve(cell.policy, out)
         size = image_size_for(cell.method, spec, None)
-        jobs += protocol_plan([c.task], c.runs, c.episodes, cell.method, spec, c.seed, size, scenes=scenes,
-                              transport=dict(cell.transport))
+        jobs += protocol_plan(c.tasks(), c.runs, c.episodes, cell.method, spec, c.seed, size, scenes=scenes,
+                              transport=dict(cell.transport), localizer=cell.localizer)
     return jobs
 
 
 def cells_by_id(plan: Plan, out: Path) -> dict[tuple[str, str], Cell]:
     """``{(method, policy id): cell}``: how a record finds its cell."""
     from glovla.evaluation.protocol import policy_id_of
+    from glovla.localization import make_localizer
 
-    return {(cell.method, policy_id_of(resolve(cell.policy, out), dict(cell.transport))): cell for cell in plan.cells}
+    return {(cell.method, policy_id_of(resolve(cell.policy, out), dict(cell.transport),
+                                       localizer=make_localizer(cell.localizer).spec)): cell for cell in plan.cells}
 
 
 def run(plan: Plan, out, workers: int = 1, backend: str = "local", address: str | None = None,

@@ -22,7 +22,8 @@ def load_plan(study_dir) -> Plan:
     d = json.loads((Path(study_dir) / "study.json").read_text(encoding="utf-8"))
     tup = {k: tuple(v) if isinstance(v, list) else v for k, v in d["config"].items()}  # JSON lists were tuples
     cells = tuple(Cell(c["label"], c["method"], c["policy"],
-                       {k: tuple(v) if isinstance(v, list) else v for k, v in c["transport"].items()})
+                       {k: tuple(v) if isinstance(v, list) else v for k, v in c["transport"].items()},
+                       c.get("localizer", "privileged"))
                   for c in d["cells"])
     return Plan(StudyConfig(**tup), tuple(Step(**s) for s in d["steps"]), cells)
 
@@ -145,9 +146,117 @@ def data_efficiency_table(plan: Plan, stats: dict) -> dict:
 def study_tables(study_dir, records: list[dict]) -> dict[str, dict]:
     """Every table of the study in ``study_dir`` from ``records``."""
     plan = load_plan(study_dir)
+    if plan.config.study == "localization":
+        return {"study_localization": localization_table(plan, records, study_dir)}
     stats = cell_stats(plan, records, study_dir)
     if plan.config.study == "offsets":
         return offsets_tables(plan, stats, study_dir)
     if plan.config.study == "radius":
         return {"study_radius": radius_table(plan, stats)}
     return {"study_data_efficiency": data_efficiency_table(plan, stats)}
+
+
+# ------------------------------------------------------------------------------ localization
+def chi3_cdf(x: float, s: float) -> float:
+    """P(||e|| <= x) for e ~ N(0, s^2 I_3) (the chi distribution with 3 degrees of freedom)."""
+    from math import erf, exp, pi, sqrt
+
+    if s <= 0:
+        return 1.0 if x >= 0 else 0.0
+    if x <= 0:
+        return 0.0
+    u = x / s
+    return erf(u / sqrt(2)) - sqrt(2 / pi) * u * exp(-u * u / 2)
+
+
+def coverage_margins(plan: Plan, study_dir) -> dict[str, float | None]:
+    """Eq. 12's room for localization error per role: r_j - (epsilon + ||delta_j||), m (None: r_j unknown)."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation.coverage import check
+    from glovla.policies.factory import parse_spec
+    from glovla.studies.run import resolve
+
+    spec = resolve(plan.config.policy, Path(study_dir))
+    out = {}
+    for c in check(parse_spec(GLOVLA, spec), TransportConfig()):
+        out[c.role] = None if c.radius is None else c.radius - c.bound
+    return out
+
+
+def predicted_coverage(sigma_m: float, margins: dict[str, float | None]) -> float | None:
+    """The probability that both handoffs lie inside their clips' regions (Eq. 12) under the
+    noisy localizer with ``sigma_m``: bias and jitter (sigma / 4) add to a per-axis std of
+    sigma * sqrt(1 + 1/16) at the step of the handoff; the two centers' errors are independent."""
+    from glovla.localization.noisy import JITTER_FRACTION
+
+    if any(m is None for m in margins.values()):
+        return None
+    s = sigma_m * float(np.sqrt(1 + JITTER_FRACTION ** 2))
+    p = 1.0
+    for m in margins.values():
+        p *= chi3_cdf(m, s)
+    return p
+
+
+def localization_rows(plan: Plan, records: list[dict], study_dir) -> list[dict]:
+    """Per cell (sigma): success over all its episodes, the measured approach / transport
+    localization errors (median, 95th percentile, m), the fraction of episodes whose measured
+    errors lie inside Eq. 12's margins, and the coverage Eq. 12 predicts."""
+    from glovla.studies.run import cells_by_id
+
+    cells = cells_by_id(plan, Path(study_dir))
+    margins = coverage_margins(plan, study_dir)
+    by: dict[str, list[dict]] = {}
+    for r in records:
+        cell = cells.get((r["method"], r["policy_id"]))
+        if cell is not None and not r.get("error"):
+            by.setdefault(cell.key(), []).append(r)
+    rows = []
+    for cell in plan.cells:
+        rs = by.get(cell.key(), [])
+        errs = {"app": [], "trans": []}
+        inside = []
+        for r in rs:
+            ok = True
+            for h in r.get("handoffs") or []:
+                e = h.get("localization_error", 0.0)  # privileged / sigma 0: exact
+                errs[h["mode"]].append(e)
+                m = margins.get("grasp" if h["mode"] == "app" else "place")
+                ok = ok and (m is None or e <= m)
+            inside.append(ok)
+        sigma = float(cell.label["sigma_cm"]) / 100
+        rows.append({
+            "sigma_cm": cell.label["sigma_cm"], "episodes": len(rs),
+            "success": 100.0 * float(np.mean([r["success"] for r in rs])) if rs else None,
+            "error_app_median": float(np.median(errs["app"])) if errs["app"] else None,
+            "error_app_p95": float(np.percentile(errs["app"], 95)) if errs["app"] else None,
+            "error_trans_median": float(np.median(errs["trans"])) if errs["trans"] else None,
+            "inside_measured": 100.0 * float(np.mean(inside)) if inside else None,
+            "coverage_predicted": None if (p := predicted_coverage(sigma, margins)) is None else 100.0 * p,
+        })
+    return rows
+
+
+def localization_table(plan: Plan, records: list[dict], study_dir) -> dict:
+    """Success vs localization error (``glovla study localization``), with Eq. 12's prediction."""
+    rows = localization_rows(plan, records, study_dir)
+    base = next((r["success"] for r in rows if r["sigma_cm"] == 0 and r["success"] is not None), None)
+
+    def f(v, scale=1.0, nd=1):
+        return "-" if v is None else f"{v * scale:.{nd}f}"
+
+    body = []
+    for r in rows:
+        pred = None if base is None or r["coverage_predicted"] is None else base * r["coverage_predicted"] / 100
+        body.append([f"{r['sigma_cm']:g}", str(r["episodes"]), f(r["success"]),
+                     f"{f(r['error_app_median'], 100)} / {f(r['error_app_p95'], 100)}", f(r["error_trans_median"], 100),
+                     f(r["inside_measured"]), f(r["coverage_predicted"]), f(pred)])
+    margins = coverage_margins(plan, study_dir)
+    m = ", ".join(f"{k} {v * 100:.1f} cm" if v is not None else f"{k} unknown" for k, v in margins.items())
+    tasks = "all ten tasks" if plan.config.task == "all" else plan.config.task
+    return {"title": f"Localization error vs GloVLA success ({tasks}, noisy localizer; Eq. 12 margins r - "
+                     f"epsilon - |delta|: {m})",
+            "header": ["sigma cm", "episodes", "success %", "approach error cm (median / p95)",
+                       "transport error cm (median)", "inside Eq. 12, measured %", "coverage predicted %",
+                       "success predicted %"],
+            "rows": body}

@@ -1,0 +1,59 @@
+"""Localizers in the simulator: the depth back-projection's accuracy, a segmentation server end to end,
+and the localization error in a GloVLA episode's record."""
+
+import numpy as np
+import pytest
+
+from glovla import constants as K
+from glovla.evaluation.episode import EpisodeConfig, run_episode
+from glovla.localization import make_localizer
+from glovla.policies.factory import make_policies
+
+pytestmark = pytest.mark.sim
+
+
+@pytest.mark.parametrize("task", ["alphabet_soup", "butter", "milk"])
+def test_depth_localizer_finds_both_centers_within_2_5_cm_on_clean_scenes(sim, task):
+    obs = sim.reset(task, 0)
+    loc = make_localizer("depth")
+    loc.reset(sim, 0)
+    est = loc.localize(obs, sim)
+    assert est.confidence == 1.0
+    assert np.linalg.norm(est.object_center - obs[K.OBJECT_CENTER]) < 0.025
+    assert np.linalg.norm(est.basket_center - obs[K.BASKET_CENTER]) < 0.025
+
+
+def test_segmenter_localizer_uses_the_servers_masks(sim, fake_server):
+    obs = sim.reset("ketchup", 0)
+    frame = sim.render_depth_segmentation("agentview", 128)
+    truth = {"ketchup": frame["body"] == sim.body_id("ketchup_1"), "basket": frame["body"] == sim.body_id("basket_1")}
+    asked = []
+
+    def reply(req):
+        asked.append(req["queries"])
+        assert np.array_equal(req["image"], frame["rgb"])  # the agentview the depth belongs to
+        return {"masks": np.stack([truth[q] for q in req["queries"]]), "scores": np.ones(len(req["queries"]))}
+
+    with fake_server(reply) as port:
+        loc = make_localizer(f"segmenter://127.0.0.1:{port}")
+        loc.reset(sim, 0)
+        est = loc.localize(obs, sim)
+        loc.client.close()
+    assert asked == [["ketchup", "basket"]]
+    depth = make_localizer("depth")
+    depth.reset(sim, 0)
+    ref = depth.localize(obs, sim)
+    np.testing.assert_allclose(est.object_center, ref.object_center)  # same masks, same centers
+    np.testing.assert_allclose(est.basket_center, ref.basket_center)
+
+
+def test_a_noisy_episode_records_its_error_at_each_handoff(sim):
+    policies = make_policies("glovla", "oracle", sim, seed=0)
+    rec = run_episode(sim, "milk", 0, policies, EpisodeConfig(localizer="noisy:2"), seed=3)
+    assert rec["localizer"] == "noisy:2" and rec["error"] is None
+    errs = [h["localization_error"] for h in rec["handoffs"]]
+    assert len(errs) == 2 and all(0 < e < 0.12 for e in errs)
+    for h in rec["handoffs"]:
+        assert np.linalg.norm(np.subtract(h["center"], h["true_center"])) == pytest.approx(h["localization_error"])
+    clean = run_episode(sim, "milk", 0, policies, EpisodeConfig(), seed=3)
+    assert clean["localizer"] is None and "localization_error" not in clean["handoffs"][0]
