@@ -17,6 +17,7 @@ Localizers, by spec (:func:`make_localizer`):
   model on a GPU machine); the same depth back-projection does the rest.
 """
 
-from glovla.localization.base import Estimate, Localizer, LocalizerSpecError, localizer_names, make_localizer
+from glovla.localization.base import Estimate, Localizer, LocalizerSpecError
+from glovla.localization.registry import localizer_names, make_localizer
 
 __all__ = ["Estimate", "Localizer", "LocalizerSpecError", "localizer_names", "make_localizer"]
