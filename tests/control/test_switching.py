@@ -207,3 +207,46 @@ def test_constructor_and_observation_errors_name_the_culprit():
         policy.advance(o)  # lift -> trans, whose guard needs the basket center
     with pytest.raises(ValueError, match="eef_pos"):
         make()[0].advance({**obs(), EEF_POS: np.array([0.0, np.nan, 0.0])})
+
+
+def test_without_recovery_a_failed_grasp_passes_on_as_before():
+    policy, _, _ = make(N_grasp=2)
+    step(policy, obs(AT_OBJECT))  # app -> grasp
+    for _ in range(2):
+        step(policy, obs(AT_OBJECT))  # never lifted
+    assert policy.mode == "trans" and policy.retries == []
+
+
+def test_a_failed_grasp_is_retried_from_the_handoff_point_at_most_k_times():
+    low = (0.0, 0.0, 0.04)  # the hand down at the object, below H_o
+    policy, grasp, _ = make(N_grasp=2, recovery=1)
+    step(policy, obs(AT_OBJECT))  # t 0: app -> grasp (1 query)
+    step(policy, obs(low))  # t 1
+    a = step(policy, obs(low))  # t 2: grasp budget spent -> back to app: the controller acts
+    assert policy.mode == "app" and a[-1] == -1 and a[2] > 0  # controller: up to p^h_o, gripper open
+    assert policy.retries == [{"t": 2, "mode": "grasp", "check": "grasp: no lift", "to": "app"}]
+    step(policy, obs(AT_OBJECT))  # t 3: in H_o again -> grasp, pi_g queried anew
+    assert policy.mode == "grasp" and len(grasp.prompts) == 2
+    step(policy, obs(low))
+    step(policy, obs(low))  # the second grasp fails too: no retry left -> trans
+    assert policy.mode == "trans" and len(policy.retries) == 1
+    assert [e["guard"] for e in policy.exits] == ["handoff", "budget", "handoff", "budget"]
+
+
+def test_a_dropped_object_in_transport_goes_back_to_approach_and_a_failed_place_back_to_transport():
+    policy, _, place = make(N_place=1, recovery=2)
+    step(policy, obs(AT_OBJECT))  # app -> grasp
+    step(policy, obs(AT_OBJECT, LIFTED))  # lift -> trans
+    step(policy, obs(AT_BASKET, LIFTED))  # in H_b -> place
+    step(policy, obs(AT_BASKET, LIFTED))  # place budget (1) spent, object still lifted -> trans
+    assert policy.retries[-1] == {"t": 3, "mode": "place", "check": "place: no success, object in hand",
+                                  "to": "trans"}
+    assert policy.mode == "place"  # trans's handoff guard fired at once: the place policy again
+    assert len(place.prompts) == 2
+    policy, _, _ = make(recovery=1)
+    step(policy, obs(AT_OBJECT))  # app -> grasp
+    step(policy, obs(AT_OBJECT, LIFTED))  # lift -> trans
+    step(policy, obs(FAR, LIFTED))  # carrying
+    step(policy, obs(FAR, RESTING))  # the object fell back to the floor: dropped -> app
+    assert policy.mode == "app" and policy.retries[-1]["check"] == "transport: object dropped"
+    assert policy.exits[-1]["guard"] == "dropped"

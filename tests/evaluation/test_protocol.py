@@ -217,3 +217,26 @@ def test_a_target_identifier_other_than_privileged_joins_glovla_policy_ids_only(
     assert full[0]["target"] == "privileged" and "target" not in full[0]["policy_id"]
     with pytest.raises(KeyError, match="unknown target identifier"):
         plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, target="vlm")
+
+
+def test_a_transport_field_added_later_counts_as_its_default_in_older_records(tmp_path, monkeypatch):
+    """Records written before ``recovery`` existed are done for recovery 0 and not for recovery 1."""
+    from glovla.evaluation import protocol
+
+    calls = []
+    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls))
+    jobs = plan(["milk"], runs=1, episodes=1, method="glovla", policy_spec="oracle", seed=0, image_size=64)
+    evaluate(jobs, tmp_path, progress=False)
+    rec = json.loads((tmp_path / "records.jsonl").read_text())
+    del rec["transport_config"]["recovery"]  # as an older revision wrote it
+    (tmp_path / "records.jsonl").write_text(json.dumps(rec) + "\n")
+    evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0]  # done
+    rec["transport_config"]["gone_field"] = 1  # a field this revision does not know: not the same config
+    (tmp_path / "records.jsonl").write_text(json.dumps(rec) + "\n")
+    evaluate(jobs, tmp_path, progress=False)
+    assert calls == [0, 0]
+    retry = plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, transport={"recovery": 1})
+    assert retry[0]["policy_id"] == "oracle|recovery=1"
+    evaluate(retry, tmp_path, progress=False)
+    assert calls == [0, 0, 0]

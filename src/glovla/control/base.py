@@ -62,31 +62,37 @@ class ControllerLog:
         mode_timeline: ``(t, mode)`` at each mode entry, starting at t = 0.
         handoffs: one :class:`Handoff` per transport-controller exit (GloVLA; none for FullVLA).
         exits: one :class:`ModeExit` per mode exit, in order.
+        retries: one dict per local-recovery retry (``t``, ``mode``, ``check``, ``to``; GloVLA
+            with ``recovery`` > 0).
     """
 
     steps_per_mode: Mapping[str, int]
     mode_timeline: tuple[tuple[int, str], ...]
     handoffs: tuple[Handoff, ...] = ()
     exits: tuple[ModeExit, ...] = ()
+    retries: tuple[dict, ...] = ()
 
     @classmethod
     def of(cls, ctrl: Controller) -> ControllerLog:
         """A copy of ``ctrl``'s log (valid after its :meth:`~Controller.reset`)."""
         return cls(steps_per_mode=dict(ctrl.steps_per_mode),
                    mode_timeline=tuple((int(t), str(m)) for t, m in ctrl.mode_timeline),
-                   handoffs=tuple(dict(h) for h in ctrl.handoffs), exits=tuple(dict(e) for e in ctrl.exits))
+                   handoffs=tuple(dict(h) for h in ctrl.handoffs), exits=tuple(dict(e) for e in ctrl.exits),
+                   retries=tuple(dict(r) for r in getattr(ctrl, "retries", ())))
 
     @classmethod
     def of_record(cls, record: Mapping) -> ControllerLog:
         """The log an episode record holds (records are JSON: timelines as lists)."""
         return cls(steps_per_mode=dict(record.get("steps_per_mode") or {}),
                    mode_timeline=tuple((int(t), str(m)) for t, m in record.get("mode_timeline") or ()),
-                   handoffs=tuple(record.get("handoffs") or ()), exits=tuple(record.get("exits") or ()))
+                   handoffs=tuple(record.get("handoffs") or ()), exits=tuple(record.get("exits") or ()),
+                   retries=tuple(record.get("retries") or ()))
 
     def record_fields(self) -> dict:
         """The record's controller-log fields, JSON-ready."""
         return {"steps_per_mode": dict(self.steps_per_mode), "mode_timeline": [list(x) for x in self.mode_timeline],
-                "handoffs": [dict(h) for h in self.handoffs], "exits": [dict(e) for e in self.exits]}
+                "handoffs": [dict(h) for h in self.handoffs], "exits": [dict(e) for e in self.exits],
+                "retries": [dict(r) for r in self.retries]}
 
     def first_budget_exit(self) -> ModeExit | None:
         """The first exit by a spent step budget (where a failed episode went wrong), or None."""

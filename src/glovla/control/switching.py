@@ -18,6 +18,20 @@ Per control step the runner calls, in this order::
 
 ``obs`` is the observation dict of :mod:`glovla.constants`; pixels are needed only when a learned
 policy is about to be queried, which :meth:`HybridPolicy.needs_pixels` tells after ``advance``.
+
+Local recovery (beyond the paper; ``TransportConfig.recovery`` = K > 0, off by default): a local
+phase's outcome is checked from the observation, and up to K times per episode a failure sends
+control back to the transport controller instead of on:
+
+| check | when | back to |
+| --- | --- | --- |
+| grasp: no lift | grasp's budget spent without the lift guard | app (re-approach the handoff point, c_hat re-read) |
+| transport: object dropped | in trans, the object below rest + lift_margin / 2 | app |
+| place: no success, object in hand | place's budget spent, the object still lifted | trans |
+| place: no success, object dropped | place's budget spent, the object down | app |
+
+Each retry is logged in ``retries`` (``t``, ``mode``, ``check``, ``to``); a retry into app
+re-measures the object's resting height. The episode's step limit still bounds everything.
 """
 
 from __future__ import annotations
@@ -112,6 +126,7 @@ class HybridPolicy:
         self.mode_timeline: list[tuple[int, str]] = [(0, Mode.APP.value)]
         self.handoffs: list[dict] = []
         self.exits: list[dict] = []
+        self.retries: list[dict] = []
 
     @property
     def done(self) -> bool:
@@ -137,12 +152,37 @@ class HybridPolicy:
             if in_handoff_set(_vec3(obs, EEF_POS), self._target(obs), self.config.epsilon):
                 return "handoff"
         elif self.mode is Mode.GRASP:
-            if _vec3(obs, OBJECT_CENTER)[2] >= self.rest_z + self.config.lift_margin:
+            if self._lifted(obs):
                 return "lift"
         elif success:
             return "success"
+        if self.mode is Mode.TRANS and self._can_retry() and self._dropped(obs):
+            return "dropped"
         if self.t - self.t_mode >= self._budgets[self.mode]:  # B_m = 1[t - t_m >= N_m]
             return "budget"
+        return None
+
+    def _lifted(self, obs: dict) -> bool:
+        return bool(_vec3(obs, OBJECT_CENTER)[2] >= self.rest_z + self.config.lift_margin)
+
+    def _dropped(self, obs: dict) -> bool:
+        return bool(_vec3(obs, OBJECT_CENTER)[2] < self.rest_z + 0.5 * self.config.lift_margin)
+
+    def _can_retry(self) -> bool:
+        return len(self.retries) < self.config.recovery
+
+    def _retry_to(self, obs: dict, guard: str) -> tuple[Mode, str] | None:
+        """Where a failed local phase goes back to, and the check that failed (None: no retry)."""
+        if not self._can_retry():
+            return None
+        if self.mode is Mode.GRASP and guard == "budget":
+            return Mode.APP, "grasp: no lift"
+        if self.mode is Mode.TRANS and guard == "dropped":
+            return Mode.APP, "transport: object dropped"
+        if self.mode is Mode.PLACE and guard == "budget":
+            if self._lifted(obs):
+                return Mode.TRANS, "place: no success, object in hand"
+            return Mode.APP, "place: no success, object dropped"
         return None
 
     def advance(self, obs: dict, success: bool = False) -> Mode:
@@ -172,7 +212,15 @@ class HybridPolicy:
                     handoff["localization_error"] = float(np.linalg.norm(center - truth))
                 self.handoffs.append(handoff)
             self.exits.append({"t": self.t, "mode": self.mode.value, "guard": guard})
-            self.mode = _NEXT[self.mode]
+            retry = self._retry_to(obs, guard)
+            if retry is not None:
+                to, check = retry
+                self.retries.append({"t": self.t, "mode": self.mode.value, "check": check, "to": to.value})
+                if to is Mode.APP:
+                    self.rest_z = float(_vec3(obs, OBJECT_CENTER)[2])  # where it lies now
+                self.mode = to
+            else:
+                self.mode = _NEXT[self.mode]
             self.t_mode = self.t
             for b in self._brokers.values():  # a learned mode re-queries its policy on entry
                 b.clear()

@@ -39,6 +39,8 @@ class TransportConfig:
         N_app, N_grasp, N_trans, N_place: step budgets N_m of the four modes (Eq. 11).
         lift_margin: the object counts as lifted once raised this far above its resting height, m.
         n_act: actions executed from each learned-policy chunk before re-querying.
+        recovery: retries K of a failed local phase within the episode (0, the paper's switching
+            policy, gives up on a spent budget; see :class:`glovla.control.switching.HybridPolicy`).
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
@@ -54,6 +56,7 @@ class TransportConfig:
     N_place: int = 60
     lift_margin: float = 0.05
     n_act: int = 8
+    recovery: int = 0
 
     def __post_init__(self):
         for name in ("rho_o", "rho_b"):
@@ -71,6 +74,8 @@ class TransportConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"TransportConfig.{name} must be an int >= 1, got {value!r}")
+        if not (isinstance(self.recovery, int) and self.recovery >= 0):
+            raise ValueError(f"TransportConfig.recovery must be an int >= 0, got {self.recovery!r}")
 
     def delta_o(self) -> np.ndarray:
         """Grasp handoff offset delta_o = (rho_o, z_g), (3,) m."""

@@ -11,10 +11,11 @@ Schema versions:
   LIBERO-Challenge sweeps). Same fields as version 2, minus ``schema``; an error record written
   when a policy could not be built has only the identity fields, ``success``, ``error`` and ``run``.
 - 2: ``schema`` = 2; every field of :class:`EpisodeRecord` present.
-- 3: adds ``instruction`` (the episode's language instruction; ``None`` before: the task's) and
+- 3: adds ``instruction`` (the episode's language instruction; ``None`` before: the task's),
   ``target`` (GloVLA's target identification, :meth:`glovla.grounding.Target.to_dict`; ``None``
-  for FullVLA and before: the task's object, by the privileged identifier), and ``localizer``
-  (GloVLA's localizer spec when not the privileged one; ``None``: the simulator's centers).
+  for FullVLA and before: the task's object, by the privileged identifier), ``localizer``
+  (GloVLA's localizer spec when not the privileged one; ``None``: the simulator's centers) and
+  ``retries`` (local recovery; empty before and with ``recovery`` 0).
 """
 
 from __future__ import annotations
@@ -47,7 +48,8 @@ class EpisodeRecord:
     Controller log (GloVLA; FullVLA has its one mode): ``steps_per_mode`` (``{mode: steps}``),
     ``mode_timeline`` (``[t, mode]`` at each mode entry), ``handoffs`` (per controller exit:
     ``p_ee``, ``target``, ``center`` in m, ``error`` and ``center_distance`` in m, ``guard``),
-    ``exits`` (per mode exit: ``t``, ``mode``, ``guard``).
+    ``exits`` (per mode exit: ``t``, ``mode``, ``guard``), ``retries`` (local recovery: ``t``,
+    ``mode``, ``check``, ``to``; empty unless ``recovery`` > 0).
 
     Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
     the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after
@@ -81,6 +83,7 @@ class EpisodeRecord:
     mode_timeline: list = field(default_factory=list)
     handoffs: list = field(default_factory=list)
     exits: list = field(default_factory=list)
+    retries: list = field(default_factory=list)
     policy_queries: int = 0
     policy_time_s: float = 0.0
     renders: int = 0
