@@ -13,6 +13,7 @@ BDDL = """(define (problem LIBERO_Floor_Manipulation)
     ketchup_1 - ketchup
     boxed_ink_cartridge__3_1 - boxed_ink_cartridge__3
     bottle_of_alfredo_sauce_1 - bottle_of_alfredo_sauce
+    bag_of_yeast_1 bag_of_yeast_2 - bag_of_yeast
   )
   (:init
     (On butter_1 floor_target_object_region)
@@ -24,14 +25,18 @@ BDDL = """(define (problem LIBERO_Floor_Manipulation)
 
 def test_new_objects_become_groceries_not_in_the_scene_with_fresh_numbers():
     subs = A.substitutes(BDDL, ["butter", "basket", "ketchup"])
-    assert subs == {"boxed_ink_cartridge__3": "alphabet_soup", "bottle_of_alfredo_sauce": "cream_cheese"}
+    assert subs == {"boxed_ink_cartridge__3": "alphabet_soup", "bottle_of_alfredo_sauce": "cream_cheese",
+                    "bag_of_yeast": "salad_dressing"}
     text, names = A.substitute_bddl(BDDL, subs, {"butter": 1, "ketchup": 1, "basket": 1})
-    assert names == {"boxed_ink_cartridge__3_1": "alphabet_soup_1", "bottle_of_alfredo_sauce_1": "cream_cheese_1"}
+    assert names == {"boxed_ink_cartridge__3_1": "alphabet_soup_1", "bottle_of_alfredo_sauce_1": "cream_cheese_1",
+                     "bag_of_yeast_1": "salad_dressing_1", "bag_of_yeast_2": "salad_dressing_2"}
     assert "alphabet_soup_1 - alphabet_soup" in text and "(On cream_cheese_1 floor_add_object_region_9)" in text
-    assert "boxed_ink" not in text and "alfredo" not in text
+    assert "salad_dressing_1 salad_dressing_2 - salad_dressing" in text  # two names on one line
+    assert "boxed_ink" not in text and "alfredo" not in text and "yeast" not in text
     assert "butter_1 - butter" in text  # the task's own objects untouched
     # a category already in the scene gets the next number
     text, names = A.substitute_bddl(BDDL, {"boxed_ink_cartridge__3": "ketchup"}, {"ketchup": 1})
+    assert A.object_lines(BDDL)[-1] == (["bag_of_yeast_1", "bag_of_yeast_2"], "bag_of_yeast")
     assert names == {"boxed_ink_cartridge__3_1": "ketchup_2"} and "ketchup_2 - ketchup" in text
 
 

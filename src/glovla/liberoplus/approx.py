@@ -61,7 +61,18 @@ FLOOR_TEXTURE_NAME, WALL_TEXTURE_NAME = "texplane", "tex-wall"
 GROCERIES = ("alphabet_soup", "cream_cheese", "salad_dressing", "bbq_sauce", "ketchup", "tomato_sauce",
              "butter", "milk", "chocolate_pudding", "orange_juice")
 
-_OBJECT_LINE = re.compile(r"^(\s*)([A-Za-z0-9_]+) - ([A-Za-z0-9_]+)\s*$")
+#: one ``:objects`` line: one or more names, then `` - `` and their category (BDDL allows several names)
+_OBJECT_LINE = re.compile(r"^\s*((?:[A-Za-z0-9_]+\s+)+)-\s+([A-Za-z0-9_]+)\s*$")
+
+
+def object_lines(text: str) -> list[tuple[list[str], str]]:
+    """``[(names, category)]`` of a BDDL's ``:objects`` block."""
+    out = []
+    for line in _objects_block(text):
+        m = _OBJECT_LINE.match(line)
+        if m:
+            out.append((m.group(1).split(), m.group(2)))
+    return out
 
 
 def variant_rng(name: str, stream: int) -> np.random.Generator:
@@ -157,12 +168,11 @@ def substitutes(bddl_text: str, base_objects: list[str]) -> dict[str, str]:
     grocery items not in that scene, in :data:`GROCERIES` order, one per new category (cycling
     when there are more new categories than free items).
     """
-    known = set(GROCERIES) | {"basket"}
+    known = set(GROCERIES) | {"basket", "floor"}
     new = []
-    for line in _objects_block(bddl_text):
-        m = _OBJECT_LINE.match(line)
-        if m and m.group(3) not in known and m.group(3) not in new:
-            new.append(m.group(3))
+    for _names, cat in object_lines(bddl_text):
+        if cat not in known and cat not in new:
+            new.append(cat)
     free = [g for g in GROCERIES if g not in base_objects]
     if new and not free:
         raise ValueError("no grocery item is free to stand in for the new objects")
@@ -181,12 +191,12 @@ def substitute_bddl(text: str, subs: dict[str, str], taken: dict[str, int]) -> t
     ``ketchup_1``); ``taken`` holds each category's highest number in use (updated).
     """
     names: dict[str, str] = {}
-    for line in _objects_block(text):
-        m = _OBJECT_LINE.match(line)
-        if m and m.group(3) in subs:
-            cat = subs[m.group(3)]
-            taken[cat] = taken.get(cat, 0) + 1
-            names[m.group(2)] = f"{cat}_{taken[cat]}"
+    for olds, old_cat in object_lines(text):
+        if old_cat in subs:
+            cat = subs[old_cat]
+            for old in olds:
+                taken[cat] = taken.get(cat, 0) + 1
+                names[old] = f"{cat}_{taken[cat]}"
     out = text
     for old, new in sorted(names.items(), key=lambda kv: -len(kv[0])):  # longest first: no prefix clashes
         out = re.sub(rf"\b{re.escape(old)}\b", new, out)

@@ -244,8 +244,7 @@ PENETRATION_M = 0.002
 
 def _object_names(bddl_text: str) -> list[str]:
     """Object names declared in a BDDL's ``:objects`` block."""
-    m = re.search(r"\(:objects\s*\n(.*?)\n\s*\)", bddl_text, re.S)
-    return [ln.split(" - ")[0].strip() for ln in (m.group(1).splitlines() if m else []) if " - " in ln]
+    return [n for names, _cat in A.object_lines(bddl_text) for n in names]
 
 
 @dataclass(frozen=True)

@@ -24,9 +24,6 @@ FEASIBLE_RATE = 0.90
 
 def pair_job(job: dict) -> dict:
     """Worker entry point: the expert over ``job["inits"]`` of one (scene, task) pair."""
-    from glovla.challenge import SceneBuildError
-    from glovla.liberoplus.data import LiberoPlusDataError
-
     sim = worker_simulator()
     task = get_task(job["task"])
     out = []
@@ -35,7 +32,7 @@ def pair_job(job: dict) -> dict:
         try:
             res, _ = run_expert_episode(sim, task, init, seed, scene=job["scene"])
             res["error"] = None
-        except (SceneBuildError, LiberoPlusDataError) as exc:  # a scene that cannot be built is infeasible
+        except Exception as exc:  # noqa: BLE001 - a scene that cannot be built (or run) is infeasible, with its reason
             res = {"task": task.short_name, "scene": job["scene"], "init_index": init, "seed": seed,
                    "success": False, "steps": 0, "error": f"{type(exc).__name__}: {exc}"}
         out.append(res)
