@@ -17,8 +17,10 @@ the same scene in every build.
   :data:`WALL_TEXTURES`), resampled to the built texture's size and uploaded to the renderer.
 - **layout-add** (``_add_N``): LIBERO-Plus's BDDL adds 1-5 objects from its new pool, and its
   state places them; each new object is replaced by one of the LIBERO-Object grocery items that
-  is not already in the scene (:func:`substitutes`), standing where the shipped state puts the new
-  one (its x, y and yaw), on the floor at the substitute's own resting height.
+  is not already in the scene (:func:`substitutes`), standing where the shipped state puts a new
+  one (its x, y and yaw), on the floor at the substitute's own resting height. LIBERO keeps one
+  entry per category, so when a substitute category repeats its instances share a line and come
+  together in the model's object order; the shipped poses are taken in that order.
 """
 
 from __future__ import annotations
@@ -200,8 +202,14 @@ def substitute_bddl(text: str, subs: dict[str, str], taken: dict[str, int]) -> t
     out = text
     for old, new in sorted(names.items(), key=lambda kv: -len(kv[0])):  # longest first: no prefix clashes
         out = re.sub(rf"\b{re.escape(old)}\b", new, out)
-    for old_cat, cat in subs.items():
-        out = re.sub(rf"( - ){re.escape(old_cat)}\b", rf"\g<1>{cat}", out)
+    # LIBERO keeps one entry per category: every instance of a category goes on one line (at the
+    # category's first line), or a later line would replace the earlier one's objects
+    merged: dict[str, list[str]] = {}
+    for olds, cat in object_lines(out):
+        merged.setdefault(subs.get(cat, cat), []).extend(olds)
+    block = "\n".join(f"    {' '.join(n)} - {cat}" for cat, n in merged.items())
+    m = re.search(r"(\(:objects\s*\n)(.*?)(\n\s*\))", out, re.S)
+    out = out[:m.start(2)] + block + out[m.end(2):]
     return out, names
 
 
