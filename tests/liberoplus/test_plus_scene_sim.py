@@ -145,3 +145,14 @@ def test_layout_add_variant_stands_substitutes_where_the_new_objects_stood(sim, 
 def test_a_variant_of_another_task_is_refused(sim, plus_data):
     with pytest.raises(SceneBuildError, match="belongs to task"):
         sim.reset("butter", 0, scene=B + "_light_3")
+
+
+def test_five_added_objects_with_a_repeated_substitute_all_stand_in_the_scene(sim, plus_data):
+    name = B + "_add_25"  # five new objects, four grocery items free: bbq sauce stands in twice
+    sim.reset(TASK, 0, scene=name, warmup=False)
+    subs = sorted(sim.scene.added.values())
+    assert len(subs) == 5 and {"bbq_sauce_1", "bbq_sauce_2"} <= set(subs)
+    bodies = sim.raw_env.env.obj_body_id
+    assert all(s in bodies for s in subs)
+    state = sim.get_state()
+    assert state.shape == plus_data.layout_state("libero_object", name).shape
