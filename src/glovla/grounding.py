@@ -31,7 +31,7 @@ from glovla.errors import UnknownNameError
 #: Object categories that are never what is picked up (the place target).
 CONTAINERS = ("basket",)
 #: Spellings of a category word that mean the same (the instruction side).
-WORD_FORMS = MappingProxyType({"barbecue": "bbq", "b.b.q": "bbq"})
+WORD_FORMS = MappingProxyType({"barbecue": "bbq"})
 
 
 @dataclass(frozen=True)

@@ -42,27 +42,6 @@ def cmd_plus_list(args) -> int:
     return 0
 
 
-def plus_feasibility_table(records: list[dict]) -> dict:
-    """Expert success per axis (exact variants first) and every failed variant with its reason."""
-    from glovla.liberoplus import AXES, parse_variant
-
-    per: dict = {}
-    failed = []
-    for r in records:
-        v = parse_variant(r["scene"])
-        row = per.setdefault(v.axis, {"axis": v.axis, "episodes": 0, "successes": 0})
-        row["episodes"] += 1
-        row["successes"] += int(bool(r["success"]))
-        if not r["success"]:
-            why = r.get("error") or f"expert stopped in phase {r.get('final_phase', '?')} after {r['steps']} steps"
-            failed.append({"variant": r["scene"], "axis": v.axis, "reason": why})
-    rows = [dict(per[a], rate=per[a]["successes"] / per[a]["episodes"]) for a in AXES if a in per]
-    n = sum(r["episodes"] for r in rows)
-    return {"axes": rows, "failed": failed,
-            "summary": {"episodes": n, "successes": sum(r["successes"] for r in rows),
-                        "rate": (sum(r["successes"] for r in rows) / n) if n else None}}
-
-
 def cmd_plus_feasibility(args) -> int:
     from pathlib import Path
 
@@ -74,7 +53,7 @@ def cmd_plus_feasibility(args) -> int:
     variants = select(args.variants or ["exact"])
     pairs = [(v.name, task_of(v)) for v in variants]
     records = F.run_pairs(pairs, [0], args.out, workers=args.workers, seed=args.seed, progress=not args.json)
-    tab = plus_feasibility_table(records)
+    tab = F.axis_table(records)
     write_json_atomic(Path(args.out) / "feasibility.json", tab)
     if args.json:
         print_json(tab)

@@ -90,13 +90,18 @@ def build_controller(method: str, task, policies: dict[str, Policy], transport: 
     or ``full`` (fullvla). ``instruction``: the episode's (default: the task's); ``target``:
     GloVLA's identified target (default: the task's object)."""
     task = get_task(task)
+    check_policies(method, policies)
+    return CONTROLLERS[method][1](task, policies, transport, instruction or task.instruction, target)
+
+
+def check_policies(method: str, policies: dict[str, Policy]) -> None:
+    """``ValueError`` for an unknown method or a missing policy (before anything is built)."""
     if method not in CONTROLLERS:
         raise ValueError(f"unknown method {method!r}; valid: {sorted(CONTROLLERS)}")
-    need, build, _ = CONTROLLERS[method]
+    need = CONTROLLERS[method][0]
     missing = [k for k in need if k not in policies]
     if missing:
         raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
-    return build(task, policies, transport, instruction or task.instruction, target)
 
 
 def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
@@ -121,8 +126,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     np.random.seed(seed % (2**32))  # for policies that sample with numpy's global generator
     ctrl = None
     try:
-        # policies and method are checked before the simulator is touched
-        build_controller(config.method, task, timed, config.transport)
+        check_policies(config.method, timed)  # before the simulator is touched
         obs = sim.reset(task, init_index, scene=scene)
         record.instruction = instruction = obs[K.PROMPT]
         target = None

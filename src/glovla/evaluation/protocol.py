@@ -277,11 +277,12 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     def same_versions(r):  # records from before versions were kept count as made by these
         return all(r["versions"].get(k, v) == v for k, v in here.items()) if r.get("versions") else True
 
+    defaults = resolved_transport({})
+
     def same_transport(r, j):  # a field added after the record was written counts as its default
         have, want = r.get("transport_config"), j["transport_config"]
         if have is None or set(have) - set(want):
             return have == want
-        defaults = resolved_transport({})
         return all(have.get(k, defaults.get(k)) == v for k, v in want.items())
 
     def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config,

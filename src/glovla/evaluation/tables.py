@@ -153,16 +153,14 @@ def failure_phase(record: dict) -> str | None:
 
 def failure_table(records: list[dict]) -> dict:
     """Per task: GloVLA's failed episodes by the phase that failed (:func:`failure_phase`)."""
+    phases = [(r["task"], failure_phase(r)) for r in records if r["method"] == GLOVLA]
     keys = list(FAILURE_COLUMNS)
-    if not any(r["method"] == GLOVLA and failure_phase(r) == "target" for r in records):
+    if not any(phase == "target" for _, phase in phases):
         keys.remove("target")  # only where an identifier other than the privileged one can fail
     counts: dict[str, dict[str, int]] = {}
-    for r in records:
-        if r["method"] != GLOVLA:
-            continue
-        row = counts.setdefault(r["task"], {"episodes": 0, **{k: 0 for k in keys}})
+    for task, phase in phases:
+        row = counts.setdefault(task, {"episodes": 0, **{k: 0 for k in keys}})
         row["episodes"] += 1
-        phase = failure_phase(r)
         if phase is not None:
             row[phase] += 1
     header = ["task", "episodes", "failures", *(FAILURE_COLUMNS[k] for k in keys)]

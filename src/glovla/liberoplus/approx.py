@@ -181,8 +181,12 @@ def substitutes(bddl_text: str, base_objects: list[str]) -> dict[str, str]:
     return {cat: free[i % len(free)] for i, cat in enumerate(new)}
 
 
+#: a BDDL's ``:objects`` block; group 1 is its lines
+_OBJECTS_BLOCK = re.compile(r"\(:objects\s*\n(.*?)\n\s*\)", re.S)
+
+
 def _objects_block(text: str) -> list[str]:
-    m = re.search(r"\(:objects\s*\n(.*?)\n\s*\)", text, re.S)
+    m = _OBJECTS_BLOCK.search(text)
     return m.group(1).splitlines() if m else []
 
 
@@ -208,8 +212,8 @@ def substitute_bddl(text: str, subs: dict[str, str], taken: dict[str, int]) -> t
     for olds, cat in object_lines(out):
         merged.setdefault(subs.get(cat, cat), []).extend(olds)
     block = "\n".join(f"    {' '.join(n)} - {cat}" for cat, n in merged.items())
-    m = re.search(r"(\(:objects\s*\n)(.*?)(\n\s*\))", out, re.S)
-    out = out[:m.start(2)] + block + out[m.end(2):]
+    m = _OBJECTS_BLOCK.search(out)
+    out = out[:m.start(1)] + block + out[m.end(1):]
     return out, names
 
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from glovla.geometry import camera_to_world, pinhole_intrinsics  # noqa: F401 - re-exported
 from glovla.localization.base import Estimate
 
 

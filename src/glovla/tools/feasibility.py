@@ -109,3 +109,24 @@ def table(records: list[dict]) -> dict:
         "bar": FEASIBLE_RATE,
     }
     return {"pairs": rows, "summary": summary}
+
+
+def axis_table(records: list[dict]) -> dict:
+    """LIBERO-Plus: expert success per axis (in Table IV's order) and every failed variant with its reason."""
+    from glovla.liberoplus import AXES, parse_variant
+
+    per: dict = {}
+    failed = []
+    for r in records:
+        v = parse_variant(r["scene"])
+        row = per.setdefault(v.axis, {"axis": v.axis, "episodes": 0, "successes": 0})
+        row["episodes"] += 1
+        row["successes"] += int(bool(r["success"]))
+        if not r["success"]:
+            why = r.get("error") or f"expert stopped in phase {r.get('final_phase', '?')} after {r['steps']} steps"
+            failed.append({"variant": r["scene"], "axis": v.axis, "reason": why})
+    rows = [dict(per[a], rate=per[a]["successes"] / per[a]["episodes"]) for a in AXES if a in per]
+    n = sum(r["episodes"] for r in rows)
+    return {"axes": rows, "failed": failed,
+            "summary": {"episodes": n, "successes": sum(r["successes"] for r in rows),
+                        "rate": (sum(r["successes"] for r in rows) / n) if n else None}}
