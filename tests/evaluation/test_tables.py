@@ -128,11 +128,15 @@ def test_failure_phase_is_the_first_spent_budget():
 
 
 def test_failure_phase_of_records_without_exits_reads_the_timeline():
-    # default budgets N_grasp = 100, N_place = 60: a 100-step grasp ran out; a 44-step one lifted
+    # budgets N_grasp = 100, N_place = 60 (as recorded): a 100-step grasp ran out; a 44-step one lifted
+    ran = {"transport_config": {"N_app": 120, "N_grasp": 100, "N_trans": 120, "N_place": 60}}
     spent = [[0, "app"], [16, "grasp"], [116, "trans"], [145, "place"], [205, "end"]]
     lifted = [[0, "app"], [16, "grasp"], [60, "trans"], [90, "place"], [150, "end"]]
-    assert failure_phase(_glovla(False, timeline=spent)) == "grasp budget"
-    assert failure_phase(_glovla(False, timeline=lifted)) == "place budget"
+    assert failure_phase({**_glovla(False, timeline=spent), **ran}) == "grasp budget"
+    assert failure_phase({**_glovla(False, timeline=lifted), **ran}) == "place budget"
+    # the budgets the record ran under decide, not today's defaults
+    longer = {"transport_config": {**ran["transport_config"], "N_place": 170}}
+    assert failure_phase({**_glovla(False, timeline=lifted), **longer}) == "step limit"
 
 
 def test_failure_table_counts_per_task_and_in_all():

@@ -57,6 +57,16 @@ def test_clips_follow_the_manifest_and_carry_phase_instructions(demos, tmp_path,
         assert p["dones"][-1] == 1 and p["dones"][:-1].sum() == 0
     on_disk = json.loads((tmp_path / "clips" / "manifest.json").read_text())
     assert on_disk["demos"] == m["demos"]
+    # the expert's time in each local mode, and the budgets it supports (glovla.control.budgets)
+    with h5py.File(demos, "r") as src:
+        for row in m["demos"]:
+            z = src[f"data/{row['demo']}/obs/object_center"][:, 2]
+            lift = row["t_g0"] + row["grasp_steps"]
+            assert z[lift] >= z[0] + 0.05 > z[lift - 1]  # the first lifted step
+            assert row["t_gc"] < lift  # closed before it lifted
+            assert row["place_steps"] == row["T"] - row["t_p0"] >= row["place_len"]
+    assert s["budgets"] == {"N_grasp": 2 * max(r["grasp_steps"] for r in m["demos"]),
+                            "N_place": 2 * max(r["place_steps"] for r in m["demos"])}
 
 
 def test_official_layout_recovers_centers_by_replaying_states(demos, tmp_path, sim):

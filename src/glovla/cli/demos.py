@@ -66,13 +66,17 @@ def cmd_extract(args) -> int:
     s = m["summary"]
     print(f"r_o={cfg.r_o} m, r_b={cfg.r_b} m: retained {s['retained']}/{s['demos']} demos "
           f"({100 * s['retained_fraction']:.0f}%)")
-    print(f"{'task':<18} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24}")
+    print(f"{'task':<18} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24} "
+          f"{'to lift':>12} {'to success':>12}")
     fmt = lambda x: "-" if x["count"] == 0 else f"{x['min']}/{x['mean']:.0f}/{x['max']}"  # noqa: E731
     for t, row in s["per_task"].items():
         print(f"{t:<18} {row['retained']:>3}/{row['demos']:<3} {fmt(row['grasp_len']):>24} "
-              f"{fmt(row['place_len']):>24}")
+              f"{fmt(row['place_len']):>24} {fmt(row['grasp_steps']):>12} {fmt(row['place_steps']):>12}")
         for reason in row["reasons"]:
             print(f"    not retained: {reason}")
+    b = s["budgets"]
+    print(f"step budgets these demos support (2 x the slowest demo, glovla.control.budgets): "
+          f"N_grasp={b['N_grasp']} N_place={b['N_place']}")
     for ph, path in m["outputs"].items():
         print(f"{ph} clips -> {path}")
     print(f"manifest  -> {Path(args.out) / 'manifest.json'}")

@@ -26,7 +26,12 @@ class TransportConfig:
     epsilon = 0.01 m hands off nearly at rest (at 0.02 m the arm still moved ~0.8 cm per step and
     the grasp policy, which cannot see velocity, overshot: tomato sauce 3/10 -> 10/10 at 0.01 m).
     Both satisfy the coverage condition of Eq. 12 with eta = 0 for r_o = r_b = 0.20 m:
-    epsilon + z_g = 0.13 m and epsilon + z_p = 0.19 m.
+    epsilon + z_g = 0.13 m and epsilon + z_p = 0.19 m. The learned modes' budgets are at least
+    twice the slowest demonstration of the mode (:mod:`glovla.control.budgets`; ``glovla extract``
+    prints them for any demo set). On 100 of the shipped policies' training demos (10 per task)
+    the expert took at most 41 steps from t_g^0 to the lift and 85 from t_p^0 to success, so
+    N_grasp = 100 >= 82 and N_place = 170. (N_place was 60: orange juice's carton can hang on an
+    open finger pad for up to ~60 steps after the release, and the place budget ran out first.)
 
     Attributes:
         rho_o: horizontal grasp-approach offset from the object center, (x, y) m.
@@ -53,7 +58,7 @@ class TransportConfig:
     N_app: int = 120
     N_grasp: int = 100
     N_trans: int = 120
-    N_place: int = 60
+    N_place: int = 170
     lift_margin: float = 0.05
     n_act: int = 8
     recovery: int = 0

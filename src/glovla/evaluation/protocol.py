@@ -20,6 +20,7 @@ import numpy as np
 
 from glovla.constants import CLEAN_SCENE, GLOVLA
 from glovla.evaluation.records import EpisodeRecord, package_versions, read_record
+from glovla.evaluation.reuse import same_under_budgets
 from glovla.expert.rollout import episode_seed
 from glovla.grounding import DEFAULT_IDENTIFIER, get_identifier
 from glovla.io import JsonlStore
@@ -283,7 +284,9 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
         have, want = r.get("transport_config"), j["transport_config"]
         if have is None or set(have) - set(want):
             return have == want
-        return all(have.get(k, defaults.get(k)) == v for k, v in want.items())
+        have = {k: have.get(k, defaults.get(k)) for k in want}
+        # other step budgets count as the same where no visit of the episode could meet them
+        return have == want or same_under_budgets(r, have, want)
 
     def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config,
         r = done.get(key(j))  # physics package versions

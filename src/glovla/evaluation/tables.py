@@ -124,6 +124,9 @@ def _exits_from_timeline(record: dict) -> list[dict]:
 
     cfg = TransportConfig(**(record.get("transport") or {}))
     budget = {"app": cfg.N_app, "grasp": cfg.N_grasp, "trans": cfg.N_trans, "place": cfg.N_place}
+    # the budgets the episode ran under, where the record keeps them (defaults change)
+    ran = record.get("transport_config") or {}
+    budget = {m: int(ran.get(f"N_{m}", n)) for m, n in budget.items()}
     tl = record.get("mode_timeline") or []
     return [{"t": t1, "mode": m0, "guard": "budget" if t1 - t0 >= budget[m0] else "goal"}
             for (t0, m0), (t1, _) in zip(tl, tl[1:]) if m0 in budget]

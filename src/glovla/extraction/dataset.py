@@ -25,12 +25,15 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from glovla.control.budgets import budgets_from_durations, grasp_duration, place_duration
+from glovla.control.transport import TransportConfig
 from glovla.datafile import DemoFileError, check_action_range, demo_names, open_demos, task_of_file
 from glovla.extraction.rules import ExtractionConfig, extract_clip_indices
 from glovla.io import atomic_hdf5, output_dir, write_json_atomic
 from glovla.sim.tasks import TaskSpec, get_task
 
 PHASES = ("grasp", "place")
+LIFT_MARGIN = TransportConfig().lift_margin  #: m, the lift guard the grasp duration is measured to
 
 
 def _finite(path, demo, key, arr):
@@ -41,7 +44,9 @@ def _finite(path, demo, key, arr):
 
 def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
     """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
-    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3).
+    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3);
+    and object_z (T,), m, the object's height per step (for the grasp duration of
+    :mod:`glovla.control.budgets`).
 
     Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
     """
@@ -92,7 +97,7 @@ def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str,
     # the end effector, holding the object, would never leave R_o and Eq. 5's exit would never come.
     # The basket does not move, so its per-step center is kept.
     return {"eef_pos": eef, "gripper_action": actions[:, 6], "finger_qpos": fingers,
-            "object_center": obj[0], "basket_center": bas}
+            "object_center": obj[0], "basket_center": bas, "object_z": obj[:, 2]}
 
 
 def _copy_slice(src: h5py.Group, dst: h5py.Group, sl: slice) -> int:
@@ -164,9 +169,14 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
                 names = demo_names(f)
                 for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
                     sig = demo_signals(f, name, task, sim=sim)
+                    object_z = sig.pop("object_z")
                     idx = extract_clip_indices(**sig, config=config)
                     row = {"file": str(path), "demo": name, "task": task.short_name, **idx.to_dict(),
-                           "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None}
+                           "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None,
+                           "grasp_steps": None, "place_steps": None}
+                    if idx.retained:  # the expert's time in each local mode (glovla.control.budgets)
+                        row["grasp_steps"] = grasp_duration(object_z, idx.t_g0, LIFT_MARGIN)
+                        row["place_steps"] = place_duration(idx.T, idx.t_p0)
                     if idx.retained:
                         for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
                             clip = f"demo_{counts[ph]}"
@@ -205,6 +215,8 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
             "retained_fraction": len(kept) / len(tr),
             "grasp_len": _stats([r["grasp_len"] for r in kept]),
             "place_len": _stats([r["place_len"] for r in kept]),
+            "grasp_steps": _stats([r["grasp_steps"] for r in kept if r["grasp_steps"] is not None]),
+            "place_steps": _stats([r["place_steps"] for r in kept if r["place_steps"] is not None]),
             "reasons": sorted({r["reason"] for r in tr if r["reason"]}),
         }
     kept = [r for r in rows if r["retained"]]
@@ -217,6 +229,10 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
             "retained_fraction": (len(kept) / len(rows)) if rows else math.nan,
             "grasp_len": _stats([r["grasp_len"] for r in kept]),
             "place_len": _stats([r["place_len"] for r in kept]),
+            "grasp_steps": _stats([r["grasp_steps"] for r in kept if r["grasp_steps"] is not None]),
+            "place_steps": _stats([r["place_steps"] for r in kept if r["place_steps"] is not None]),
+            # the step budgets N_grasp, N_place these demos support (glovla.control.budgets)
+            "budgets": budgets_from_durations([r["grasp_steps"] for r in kept], [r["place_steps"] for r in kept]),
             "per_task": per_task,
         },
         "demos": rows,
