@@ -27,7 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # 3 the simulator (knows clean LIBERO tasks and the scene-builder protocol only)
     ("glovla.sim",),
     # 4 scene suites, and the map from scene ids to builders
-    ("glovla.challenge", "glovla.liberoplus", "glovla.scenes", "glovla.localization"),
+    ("glovla.challenge", "glovla.liberoplus", "glovla.scenes", "glovla.localization", "glovla.randomization"),
     # 5 agents and data: the demo/clip file schema, the expert, clips, learned policies, remote clients
     ("glovla.datafile", "glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla",
      "glovla.policies.clients", "glovla.policies.oracle"),

@@ -19,7 +19,10 @@ IGNORED = MACHINE_FIELDS | {"render_profile", "traceback", "schema", "transport_
 
 
 def main(old: str, new: str) -> int:
-    a, b = RecordStore(old).latest(), RecordStore(new).latest()
+    # episodes matched by (suite, scene, task, init state, method): the two directories may name
+    # the same policy under other ids (an explicit --transport override joins the id)
+    a = {k[:5]: v for k, v in RecordStore(old).latest().items()}
+    b = {k[:5]: v for k, v in RecordStore(new).latest().items()}
     carried = same = rerun = changed = 0
     bad = []
     defaults = resolved_transport({})

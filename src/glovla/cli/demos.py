@@ -16,8 +16,14 @@ def cmd_demos_generate(args) -> int:
 
     (task,) = tasks_arg([args.task])
     expert = parse_overrides(ExpertConfig, "--expert", args.expert)
+    randomize = None
+    if args.randomize is not None:
+        from glovla.randomization import RandomizationConfig
+
+        randomize = parse_overrides(RandomizationConfig, "--randomize", args.randomize)
     path, results = generate_demos(task, args.num, args.out, image_size=args.image_size, seed=args.seed,
-                                   workers=args.workers, progress=not args.json, expert=expert)
+                                   workers=args.workers, progress=not args.json, expert=expert,
+                                   randomize=randomize)
     summary = info(path)
     summary["attempts"] = len(results)
     if args.json:
@@ -97,6 +103,10 @@ def register(sub) -> None:
     g.add_argument("--expert", nargs="*", metavar="NAME=VALUE",
                    help="scripted-expert overrides, e.g. max_grasp_depth_m=inf "
                         "(no grasp-depth limit, as the first demos)")
+    g.add_argument("--randomize", nargs="*", metavar="NAME=VALUE",
+                   help="labelled variant, not the main comparison: a randomized look per episode (procedural "
+                        "floor and wall textures, tints, lights, camera jitter; the same physics), e.g. "
+                        "--randomize or --randomize p_floor=1 light=0.3,2 (glovla.randomization)")
     g.add_argument("--json", action="store_true")
     g.set_defaults(fn=cmd_demos_generate, outputs={"out": "dir"})
     i = dm.add_parser("info", help="summarize a demo file")

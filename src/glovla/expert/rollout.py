@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, field
 
@@ -10,6 +11,7 @@ import numpy as np
 from glovla import constants as K
 from glovla.errors import JobFailedError
 from glovla.expert.scripted import ScriptedExpert
+from glovla.parallel import worker_state
 from glovla.scenes import worker_simulator
 from glovla.sim import LiberoSim, get_task
 
@@ -93,7 +95,7 @@ def run_expert_episode(
                 break
     result = {
         "task": task.short_name,
-        "scene": scene,
+        "scene": getattr(scene, "id", scene),  # a builder by its id
         "init_index": int(init_index),
         "seed": int(seed),
         "success": bool(success),
@@ -134,8 +136,18 @@ def demo_job(job: dict) -> dict:
 
     sim = worker_simulator(job["image_size"])
     config = ExpertConfig(**job.get("expert", {}))
+    scene = None
+    if job.get("randomize") is not None:  # the labelled variant: a randomized look, the same physics
+        from glovla.randomization import config_from_overrides
+
+        scene = worker_state().setdefault(("randomized", json.dumps(job["randomize"], sort_keys=True)), None)
+        if scene is None:
+            from glovla.randomization import RandomizedScene
+
+            scene = RandomizedScene(config_from_overrides(job["randomize"]))
+            worker_state()[("randomized", json.dumps(job["randomize"], sort_keys=True))] = scene
     result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True,
-                                      config=config)
+                                      config=config, scene=scene)
     result["k"] = job["k"]
     if result["success"]:
         task = get_task(job["task"])
@@ -153,6 +165,7 @@ def generate_demos(
     progress: bool = True,
     max_attempts_factor: float = 2.0,
     expert: dict | None = None,
+    randomize: dict | None = None,
 ) -> tuple[str, list[dict]]:
     """Record ``num`` successful expert demos of ``task`` into ``out_dir/<task>_demo.hdf5``.
 
@@ -160,7 +173,10 @@ def generate_demos(
     failed episodes are replaced by further ones (up to ``max_attempts_factor * num`` in all), and the
     file keeps the first ``num`` successful episodes in ``k`` order.
     ``expert`` holds :class:`~glovla.expert.scripted.ExpertConfig` overrides (JSON-able values);
-    the file's ``expert_config`` attribute records the full config used.
+    the file's ``expert_config`` attribute records the full config used. ``randomize`` (``None``:
+    the standard scene) holds :class:`~glovla.randomization.RandomizationConfig` overrides (``{}``:
+    its defaults): the labelled variant with a randomized look per episode and the same physics;
+    the file's ``randomization`` attribute records the full config.
 
     Nothing is lost on a crash: each episode leaves a shard (``k<k>.hdf5``, written atomically by
     its worker) and its result (``k<k>.json``) in ``out_dir/.shards-<task>-<key>``, where ``key``
@@ -187,11 +203,17 @@ def generate_demos(
         raise ValueError(f"num must be >= 1, got {num}")
     expert = dict(expert or {})
     expert_json = json.dumps(dataclasses.asdict(ExpertConfig(**expert)), sort_keys=True)  # validates now
+    randomization_json = None
+    if randomize is not None:
+        from glovla.randomization import config_from_overrides
+
+        randomize = dict(randomize)
+        randomization_json = config_from_overrides(randomize).to_json()  # validates now
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     out_path = out_dir / f"{task.short_name}_demo.hdf5"
     n_init = task.suite_spec.num_init_states
-    shard_dir = shard_dir_for(out_dir, task, image_size, seed, expert_json)
+    shard_dir = shard_dir_for(out_dir, task, image_size, seed, expert_json, randomization_json)
     shard_dir.mkdir(exist_ok=True)
     done = _finished_shards(shard_dir)  # {k: result}, starting with those of an interrupted earlier run
     max_k = int(np.ceil(max_attempts_factor * num))
@@ -201,7 +223,8 @@ def generate_demos(
     while batch := _next_batch(done, num, max_k):
         jobs = [
             {"task": task.short_name, "k": k, "init_index": k % n_init, "seed": episode_seed(seed, task.index, k),
-             "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5"), "expert": expert}
+             "image_size": image_size, "shard": str(shard_dir / f"k{k:05d}.hdf5"), "expert": expert,
+             "randomize": randomize}
             for k in batch
         ]
         for r in run_jobs(demo_job, jobs, workers=workers):
@@ -219,6 +242,8 @@ def generate_demos(
         for name, val in file_attrs(task, image_size).items():
             data.attrs[name] = val
         data.attrs["expert_config"] = expert_json
+        if randomization_json is not None:
+            data.attrs["randomization"] = randomization_json
         total = 0
         for i, k in enumerate(keep):
             with h5py.File(shard_dir / f"k{k:05d}.hdf5", "r") as src:
@@ -249,15 +274,19 @@ def _next_batch(done: dict[int, dict], num: int, max_k: int) -> list[int]:
 SHARD_FORMAT = 1  #: bump when a shard's layout or an episode's determinants change
 
 
-def shard_dir_for(out_dir, task, image_size: int, seed: int, expert_json: str):
+def shard_dir_for(out_dir, task, image_size: int, seed: int, expert_json: str, randomization_json: str | None = None):
     """Where :func:`generate_demos` keeps the finished episodes of one setting: a name that hashes
-    everything that determines an episode (the task, image size, seed and full expert config)."""
+    everything that determines an episode (the task, image size, seed, full expert config and, for
+    the randomized variant, its config)."""
     import hashlib
     import json
     from pathlib import Path
 
     task = get_task(task)
-    key = hashlib.sha1(json.dumps([SHARD_FORMAT, task.name, int(image_size), int(seed), expert_json]).encode())
+    parts = [SHARD_FORMAT, task.name, int(image_size), int(seed), expert_json]
+    if randomization_json is not None:  # (standard-scene shards keep the names they had)
+        parts.append(randomization_json)
+    key = hashlib.sha1(json.dumps(parts).encode())
     return Path(out_dir) / f".shards-{task.short_name}-{key.hexdigest()[:12]}"
 
 

@@ -195,6 +195,14 @@ class FrameRenderer:
                 scn.geoms[i].type = mj.mjtGeom.mjGEOM_NONE  # mjr_render draws nothing for it
         return int(out.sum())
 
+    def upload_textures(self, texture_ids) -> None:
+        """Send textures whose pixels were changed in the model (``tex_data``) to the GL context."""
+        if self.sim._render_context_offscreen is not self.ctx:
+            self._attach()
+        self.ctx.gl_ctx.make_current()
+        for t in texture_ids:
+            self._mj.mjr_uploadTexture(self.model, self.ctx.con, int(t))
+
     def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""
         height = width if height is None else height
