@@ -175,15 +175,18 @@ def test_switching_back_to_clean_restores_the_clean_scene(scene_sim, sim):
 
 
 #: sha256 (first 16 hex) of the placed state (warm-up off) and of the look (agentview camera, lights,
-#: material colours), as the revision that ran the published LIBERO-Challenge sweeps built them.
-#: A change here changes the benchmark: it needs a reason found with the privileged expert and
-#: the feasibility table rerun (see the README).
+#: material colours, rounded to 1e-9), as the revision that ran the published LIBERO-Challenge
+#: sweeps built them. A change here changes the benchmark: it needs a reason found with the
+#: privileged expert and the feasibility table rerun (see the README). The look is rounded
+#: because its rotations are not bit-identical across CPUs: on the machine of 2026-12-17 the five
+#: states and four of the five looks hashed exactly as on the sweep's machine, and hard-03's look
+#: differed in its last bits (the rounded digests were taken there).
 SCENE_DIGESTS = {
-    ("hard-03", "butter", 0): ("6f222bb967758b13", "f971ad6e8864109f"),
-    ("medium-06", "ketchup", 5): ("46edfaf6c670ccc0", "6d98db7bd72207b1"),
-    ("hard-08", "chocolate_pudding", 1): ("fdad5ce2ce527c63", "6d2fc56b0284282f"),
-    ("visual-shift-5", "milk", 2): ("484194ce1865cb08", "1a31aaad36e43765"),
-    ("obstruction-6", "cream_cheese", 3): ("c36d4e27d9543486", "f47447c807b8b288"),
+    ("hard-03", "butter", 0): ("6f222bb967758b13", "995a242ce3d4c65d"),
+    ("medium-06", "ketchup", 5): ("46edfaf6c670ccc0", "5a9c0fda5db4c492"),
+    ("hard-08", "chocolate_pudding", 1): ("fdad5ce2ce527c63", "da98e517d349f5c6"),
+    ("visual-shift-5", "milk", 2): ("484194ce1865cb08", "93547a4e70ec1685"),
+    ("obstruction-6", "cream_cheese", 3): ("c36d4e27d9543486", "9f926fa2ca0634e5"),
 }
 
 
@@ -197,6 +200,6 @@ def test_scenes_are_bit_identical_to_the_ones_the_sweeps_ran(scene_sim):
         scene_sim.reset(task, init, scene=scene, warmup=False)
         raw = scene_sim.raw_env.env.sim.model._model
         cam = raw.camera("agentview").id
-        look = np.r_[raw.cam_pos[cam], raw.cam_quat[cam], raw.light_dir.ravel(), raw.light_diffuse.ravel(),
-                     raw.mat_rgba.ravel()]
+        look = np.round(np.r_[raw.cam_pos[cam], raw.cam_quat[cam], raw.light_dir.ravel(), raw.light_diffuse.ravel(),
+                              raw.mat_rgba.ravel()], 9)
         assert (digest(scene_sim.get_state()), digest(look)) == (state_d, look_d), (scene, task, init)
