@@ -1,0 +1,53 @@
+"""The recipe ablation on the episodes both recipes have: plain vs robust, per method and type.
+
+    python docs/results/libero_challenge/recipe_pairs.py ROBUST_DIR PLAIN_DIR
+
+For every (scene, task, init state, method) the plain directory holds, the robust directory's
+record of the same episode; prints success per method, overall and per perturbation type, for
+the two recipes on exactly those episodes (so a partial ablation compares like with like).
+Records made under other transport settings that the evaluator would run again are left out.
+"""
+
+import sys
+from collections import Counter
+
+from glovla.challenge import get_scene
+from glovla.evaluation.protocol import RecordStore, resolved_transport
+from glovla.evaluation.reuse import same_under_budgets
+
+DEFAULTS = resolved_transport({})
+
+
+def current(r: dict) -> bool:
+    """Whether a record stands for today's transport settings (the evaluator would not rerun it)."""
+    have = {k: (r.get("transport_config") or {}).get(k, v) for k, v in DEFAULTS.items()}
+    return have == DEFAULTS or same_under_budgets(r, have, DEFAULTS)
+
+
+def main(robust: str, plain: str) -> int:
+    rob = {k[1:5]: v for k, v in RecordStore(robust).latest().items() if current(v)}
+    pla = {k[1:5]: v for k, v in RecordStore(plain).latest().items() if current(v)}
+    both = sorted(set(rob) & set(pla), key=str)
+    n, ok = Counter(), Counter()
+    for k in both:
+        scene, _, _, method = k
+        spec = get_scene(scene)
+        kind = spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
+        for recipe, recs in (("robust", rob), ("plain", pla)):
+            for group in ("all", kind):
+                n[(method, group, recipe)] += 1
+                ok[(method, group, recipe)] += bool(recs[k]["success"]) and not recs[k].get("error")
+    groups = sorted({g for _, g, _ in n}, key=lambda g: (g != "all", g))
+    print(f"{len(both)} episodes recorded for both recipes")
+    print(f"{'method':<8} {'group':<14} {'episodes':>8} {'plain':>8} {'robust':>8}")
+    for method in ("fullvla", "glovla"):
+        for g in groups:
+            e = n[(method, g, "plain")]
+            if e:
+                print(f"{method:<8} {g:<14} {e:>8} {100 * ok[(method, g, 'plain')] / e:>7.1f}% "
+                      f"{100 * ok[(method, g, 'robust')] / e:>7.1f}%")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:3]))
