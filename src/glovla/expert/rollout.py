@@ -138,14 +138,12 @@ def demo_job(job: dict) -> dict:
     config = ExpertConfig(**job.get("expert", {}))
     scene = None
     if job.get("randomize") is not None:  # the labelled variant: a randomized look, the same physics
-        from glovla.randomization import config_from_overrides
+        from glovla.randomization import RandomizedScene, config_from_overrides
 
-        scene = worker_state().setdefault(("randomized", json.dumps(job["randomize"], sort_keys=True)), None)
-        if scene is None:
-            from glovla.randomization import RandomizedScene
-
-            scene = RandomizedScene(config_from_overrides(job["randomize"]))
-            worker_state()[("randomized", json.dumps(job["randomize"], sort_keys=True))] = scene
+        key = ("randomized", json.dumps(job["randomize"], sort_keys=True))
+        scene = worker_state().get(key)
+        if scene is None:  # one builder per worker and config, so the simulator builds the task once
+            scene = worker_state()[key] = RandomizedScene(config_from_overrides(job["randomize"]))
     result, traj = run_expert_episode(sim, job["task"], job["init_index"], job["seed"], record=True, pixels=True,
                                       config=config, scene=scene)
     result["k"] = job["k"]
