@@ -16,6 +16,7 @@ Examples::
     glovla eval --method glovla --policy ckpt:ckpt --tasks alphabet_soup --out runs/eval
     glovla eval --method fullvla --policy ckpt:ckpt/full --tasks alphabet_soup --out runs/eval
     glovla report runs/eval --out runs/report
+    glovla localizer train --out runs/localizer && glovla localizer error --localizer learned:runs/localizer
     glovla study offsets --episodes 10 --workers 2 --out runs/study/offsets --dry-run
     glovla plus fetch && glovla plus list
     glovla eval --suite libero_plus_object --scenes camera --method glovla --policy ckpt:ckpt --out runs/plus
@@ -26,12 +27,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from glovla.cli import challenge, demo, demos, evaluate, expert, plus, serve, study, tasks, train
+from glovla.cli import challenge, demo, demos, evaluate, expert, localizer, plus, serve, study, tasks, train
 from glovla.cli.flags import check_numbers, check_outputs
 from glovla.errors import UserError
 
 #: Subcommand modules, in the order ``glovla --help`` lists them; each has ``register(subparsers)``.
-COMMANDS = (demo, tasks, expert, demos, evaluate, challenge, plus, study, serve, train)
+COMMANDS = (demo, tasks, expert, demos, evaluate, challenge, plus, study, serve, train, localizer)
 
 #: Errors a command reports as ``glovla: error: ...`` with exit status 2: :class:`UserError` (what
 #: the user can fix; :mod:`glovla.errors`) and the built-in errors the configs' and arguments'

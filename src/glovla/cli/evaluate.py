@@ -180,7 +180,8 @@ TARGET_HELP = ("GloVLA's target identification: privileged (the BDDL goal's obje
                "simulation setting) or language (the object the instruction names; none or another: "
                "a failure)")
 LOCALIZER_HELP = ("GloVLA's object localization (c_hat): privileged (the simulator's centers; default), "
-                  "noisy:SIGMA_CM (seeded bias + jitter), depth (segmentation render + RGB-D back-projection) "
+                  "noisy:SIGMA_CM (seeded bias + jitter), depth (segmentation render + RGB-D back-projection), "
+                  "learned / learned:CKPT_DIR (our small network on the agentview RGB; glovla localizer train) "
                   "or segmenter://HOST:PORT (masks from a segmentation server)")
 TRANSPORT_HELP = "transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150"
 

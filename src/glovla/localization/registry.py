@@ -5,7 +5,7 @@ from __future__ import annotations
 from glovla.localization.base import DEFAULT_LOCALIZER, Localizer, LocalizerSpecError
 
 #: spec forms, for error messages
-FORMS = ("privileged", "noisy:SIGMA_CM", "depth", "segmenter://HOST:PORT")
+FORMS = ("privileged", "noisy:SIGMA_CM", "depth", "learned", "learned:CKPT_DIR", "segmenter://HOST:PORT")
 
 
 def localizer_names() -> tuple[str, ...]:
@@ -31,6 +31,10 @@ def make_localizer(spec: str | None) -> Localizer:
         from glovla.localization.depth import DepthLocalizer
 
         return DepthLocalizer()
+    if spec == "learned" or spec.startswith("learned:"):
+        from glovla.localization.learned import LearnedLocalizer
+
+        return LearnedLocalizer.from_spec(spec)
     if spec.startswith("segmenter://"):
         from glovla.localization.segmenter import SegmenterLocalizer
 

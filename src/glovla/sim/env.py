@@ -493,13 +493,15 @@ class LiberoSim:
         own = getattr(self._scene, "instruction", None)
         return own if own else self.task.instruction
 
-    def render(self, camera: str) -> np.ndarray:
+    def render(self, camera: str, size: int | None = None) -> np.ndarray:
         """One RGB frame, (S, S, 3) uint8, rotated 180 deg as in openpi's LIBERO example.
 
-        A scene may render a camera at another size and post-process the frame as rendered (see
-        :mod:`glovla.sim.scene`, "Optional members"); the result is resized to S by area averaging.
+        ``size``: S, px (default: the configured ``image_size``). A scene may render a camera at
+        another size and post-process the frame as rendered (see :mod:`glovla.sim.scene`,
+        "Optional members"); the result is resized to S by area averaging. ``frame[:, ::-1]`` is
+        the frame in OpenCV's orientation, the one :meth:`camera_calibration` describes.
         """
-        size = int(self.config.image_size)
+        size = int(size or self.config.image_size)
         scene = self._scene
         render_size = getattr(scene, "render_size", None)
         at = int(render_size(camera, size)) if render_size is not None else size
@@ -539,12 +541,22 @@ class LiberoSim:
         body = np.full(objid.shape, -1, dtype=np.int64)
         gid = objid[is_geom].astype(np.int64)
         body[is_geom] = model.body_rootid[model.geom_bodyid[gid]]
-        cam = model.camera(camera).id
+        k, cam_to_world = self.camera_calibration(camera, size)
+        return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m[::-1].copy(), "body": body[::-1].copy(),
+                "K": k, "cam_to_world": cam_to_world}
+
+    def camera_calibration(self, camera: str, size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(K (3, 3), cam_to_world (4, 4))`` of ``camera`` for S x S frames, OpenCV's convention
+        (x right, y down, z forward; rows top-down), as the camera is now (a scene may move it).
+        No render."""
         from glovla.geometry import camera_to_world, pinhole_intrinsics
 
-        return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m[::-1].copy(), "body": body[::-1].copy(),
-                "K": pinhole_intrinsics(float(model.cam_fovy[cam]), size, size),
-                "cam_to_world": camera_to_world(msim.data.cam_xpos[cam], msim.data.cam_xmat[cam])}
+        size = int(size or self.config.image_size)
+        msim = self.raw_env.env.sim
+        model = msim.model._model
+        cam = model.camera(camera).id
+        return (pinhole_intrinsics(float(model.cam_fovy[cam]), size, size),
+                camera_to_world(msim.data.cam_xpos[cam], msim.data.cam_xmat[cam]))
 
     def body_id(self, object_name: str) -> int:
         """MuJoCo body id of a LIBERO object (``butter_1``), as :meth:`render_depth_segmentation` labels it."""

@@ -1,0 +1,246 @@
+"""``learned`` / ``learned:PATH``: a small model we train ourselves finds the two centers in the agentview.
+
+The paper reads c_hat from the simulator in simulation and from SAM 3 masks on the robot; its
+future work names learned online localization. This localizer needs neither the simulator's state
+nor a segmenter: a small fully convolutional network looks at the agentview RGB frame and, for
+every object category it knows (the ten LIBERO-Object products and the basket), predicts
+
+- a heatmap over the frame whose soft-argmax is the pixel (u, v) where the object's 3D center
+  projects (sub-pixel: the expectation of the softmax over the heatmap's cells), and
+- the center's height z (m), read from a per-pixel height map weighted by the same softmax.
+
+The target's category comes from the instruction's object (the task's object name), the basket's
+is ``basket``. Each center is then lifted to 3D with the camera's calibration, as a calibrated
+robot camera would give it (:func:`lift`): the point on the pixel's viewing ray at height z,
+
+    d = R K^-1 [u, v, 1]^T,    c_hat = o + ((z - o_z) / d_z) d,
+
+with o the camera center and R its orientation (OpenCV convention, pixel (j, i) spanning
+[j, j+1) x [i, i+1)). Because the ray comes from the calibration of the camera as it is, a moved
+camera (LIBERO-Challenge's visual shift, LIBERO-Plus's camera axis) changes the pixels but not
+the geometry. The confidence is the softmax mass within one heatmap cell of its peak (lower of
+the two centers).
+
+**When it localizes**: once, at the episode's first observation (period = never again). The arm
+is then at its start pose, above and behind the workspace, and hides the least; the target does
+not move before the grasp and the basket does not move at all, so later estimates would only see
+more of the arm. (The ``depth`` localizer re-estimates every chunk instead.)
+
+Trained by ``glovla train-localizer`` (:mod:`glovla.localization.train`) on frames of clean
+LIBERO-Object scenes with perturbed layouts and the randomized look (:mod:`glovla.localization.frames`),
+with the policies' photometric, occluder, overlay, blur and noise augmentation (no geometric
+part: a shifted or turned frame would no longer match its calibration). Checkpoints are
+``model.safetensors`` + ``config.json`` (never pickle).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from glovla.errors import UserError
+from glovla.extras import require
+from glovla.io import atomic_path, write_json_atomic
+from glovla.localization.base import Estimate, LocalizerSpecError
+
+FORMAT = "glovla-localizer"
+FORMAT_VERSION = 1
+WEIGHTS = "model.safetensors"
+CONFIG = "config.json"
+#: the shipped localizer, trained on clean LIBERO-Object frames (``learned`` without a path)
+SHIPPED = Path(__file__).resolve().parents[1] / "assets" / "localizer" / "libero_object"
+
+
+class LocalizerCheckpointError(UserError, ValueError):
+    """A localizer checkpoint that cannot be loaded; the message says why."""
+
+
+# ------------------------------------------------------------------------------------ geometry
+def lift(uv: np.ndarray, z: np.ndarray, k: np.ndarray, cam_to_world: np.ndarray) -> np.ndarray:
+    """World points (..., 3) m on the viewing rays of pixels ``uv`` (..., 2) at heights ``z`` (...) m.
+
+    ``k`` (3, 3) and ``cam_to_world`` (4, 4) in OpenCV's convention (see the module docstring).
+    A ray parallel to the floor has no such point; its result is not finite.
+    """
+    uv = np.asarray(uv, dtype=np.float64)
+    z = np.asarray(z, dtype=np.float64)
+    pix = np.concatenate([uv, np.ones(uv.shape[:-1] + (1,))], axis=-1)
+    d = pix @ (cam_to_world[:3, :3] @ np.linalg.inv(k)).T
+    o = cam_to_world[:3, 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (z - o[2]) / d[..., 2]
+    return o + s[..., None] * d
+
+
+def _lift_torch(uv, z, k, cam_to_world):
+    """:func:`lift` batched in torch: uv (B, C, 2), z (B, C), k (B, 3, 3), cam_to_world (B, 4, 4)."""
+    torch = require("torch")
+    pix = torch.cat([uv, torch.ones_like(uv[..., :1])], dim=-1)
+    m = cam_to_world[:, :3, :3] @ torch.linalg.inv(k)
+    d = torch.einsum("bij,bcj->bci", m, pix)
+    o = cam_to_world[:, None, :3, 3]
+    s = (z - o[..., 2]) / d[..., 2]
+    return o + s[..., None] * d
+
+
+# ------------------------------------------------------------------------------------ the model
+def build_model(n_classes: int, width: int = 32):
+    """The network: (B, 3, S, S) float in [0, 1] -> heatmap logits and heights, each (B, C, S/4, S/4)."""
+    torch = require("torch")
+    nn = torch.nn
+
+    def block(cin, cout, k, stride=1, dilation=1):
+        return nn.Sequential(nn.Conv2d(cin, cout, k, stride, padding=dilation * (k // 2), dilation=dilation),
+                             nn.GroupNorm(8, cout), nn.ReLU(inplace=True))
+
+    w1, w2, w3 = width, 2 * width, 3 * width
+
+    class KeypointNet(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.n_classes = n_classes
+            self.width = width
+            self.enc1 = block(5, w1, 5, 2)  # S/2; two coordinate channels are added to RGB
+            self.enc2 = block(w1, w2, 3, 2)  # S/4
+            self.enc3 = block(w2, w2, 3)
+            self.enc4 = block(w2, w3, 3, 2)  # S/8
+            self.enc5 = block(w3, w3, 3, dilation=2)
+            self.dec = block(w3 + w2, w2, 3)  # S/4
+            self.head = nn.Conv2d(w2, 2 * n_classes, 1)
+
+        def forward(self, x):
+            b, _, h, w = x.shape
+            ys = torch.linspace(-1, 1, h).view(1, 1, h, 1).expand(b, 1, h, w)
+            xs = torch.linspace(-1, 1, w).view(1, 1, 1, w).expand(b, 1, h, w)
+            f = self.enc3(self.enc2(self.enc1(torch.cat([x, xs, ys], dim=1))))
+            g = self.enc5(self.enc4(f))
+            g = nn.functional.interpolate(g, size=f.shape[-2:], mode="bilinear", align_corners=False)
+            out = self.head(self.dec(torch.cat([g, f], dim=1)))
+            return out[:, :n_classes], out[:, n_classes:]
+
+    return KeypointNet()
+
+
+def decode(logits, heights, size: int, z_mean: float, z_std: float):
+    """Heatmap logits and heights (B, C, h, w) -> ``uv`` (B, C, 2) px of an S x S frame, ``z``
+    (B, C) m and ``confidence`` (B, C): the softmax mass within one cell of its peak."""
+    torch = require("torch")
+    b, c, h, w = logits.shape
+    p = torch.softmax(logits.reshape(b, c, h * w), dim=-1).reshape(b, c, h, w)
+    sy, sx = size / h, size / w
+    cy = (torch.arange(h, dtype=p.dtype) + 0.5) * sy
+    cx = (torch.arange(w, dtype=p.dtype) + 0.5) * sx
+    u = (p.sum(2) * cx).sum(-1)
+    v = (p.sum(3) * cy).sum(-1)
+    z = z_mean + z_std * (p * heights).sum((2, 3))
+    pooled = torch.nn.functional.max_pool2d(p.reshape(b * c, 1, h, w), 3, 1, 1)  # peak's 3x3 box
+    conf = torch.nn.functional.avg_pool2d(p.reshape(b * c, 1, h, w), 3, 1, 1, divisor_override=1)
+    peak = (pooled == p.reshape(b * c, 1, h, w)).float() * conf
+    return torch.stack([u, v], -1), z, peak.reshape(b, c, -1).max(-1).values.clamp(0.0, 1.0)
+
+
+# ------------------------------------------------------------------------------------ checkpoints
+def save_checkpoint(out_dir, model, meta: dict) -> Path:
+    """Weights then config, each atomic (config last: a directory with a config is complete)."""
+    st = require("safetensors.torch")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tensors = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
+    with atomic_path(out / WEIGHTS, suffix=".safetensors.tmp") as tmp:
+        st.save_file(tensors, str(tmp))
+    write_json_atomic(out / CONFIG, {"format": FORMAT, "format_version": FORMAT_VERSION, **meta})
+    return out
+
+
+def load_checkpoint(ckpt_dir):
+    """``(model in eval mode, config dict)``; :class:`LocalizerCheckpointError` names what is wrong."""
+    path = Path(ckpt_dir)
+    cfg_path = path / CONFIG
+    if not cfg_path.is_file():
+        raise LocalizerCheckpointError(f"{ckpt_dir}: no {CONFIG} (not a localizer checkpoint; "
+                                       f"train one with `glovla train-localizer --out DIR`)")
+    try:
+        cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise LocalizerCheckpointError(f"{cfg_path}: not valid JSON ({exc})") from None
+    if not isinstance(cfg, dict) or cfg.get("format") != FORMAT:
+        raise LocalizerCheckpointError(f"{cfg_path}: format {cfg.get('format') if isinstance(cfg, dict) else None!r}, "
+                                       f"expected {FORMAT!r}")
+    if cfg.get("format_version") != FORMAT_VERSION:
+        raise LocalizerCheckpointError(f"{cfg_path}: format_version {cfg.get('format_version')!r}; this glovla "
+                                       f"reads {FORMAT_VERSION}")
+    for key in ("classes", "size", "width", "z_mean", "z_std", "camera"):
+        if key not in cfg:
+            raise LocalizerCheckpointError(f"{cfg_path}: missing {key!r}")
+    st = require("safetensors.torch")
+    model = build_model(len(cfg["classes"]), int(cfg["width"]))
+    try:
+        state = st.load_file(str(path / WEIGHTS))
+        model.load_state_dict(state)
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise LocalizerCheckpointError(f"{path / WEIGHTS}: cannot load the weights ({exc})") from None
+    model.eval()
+    return model, cfg
+
+
+def predict(model, cfg: dict, images: np.ndarray):
+    """Frames (B, S, S, 3) uint8 (OpenCV orientation) -> ``uv`` (B, C, 2) px, ``z`` (B, C) m,
+    ``confidence`` (B, C), numpy."""
+    torch = require("torch")
+    x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
+    with torch.no_grad():
+        logits, heights = model(x)
+        uv, z, conf = decode(logits, heights, int(cfg["size"]), float(cfg["z_mean"]), float(cfg["z_std"]))
+    return uv.numpy().astype(np.float64), z.numpy().astype(np.float64), conf.numpy().astype(np.float64)
+
+
+# ------------------------------------------------------------------------------------ the localizer
+class LearnedLocalizer:
+    """``learned`` (the shipped checkpoint) or ``learned:PATH``; see the module docstring."""
+
+    period = 10**9  #: once, at the episode's first observation
+
+    def __init__(self, path=None):
+        self.path = Path(path) if path else SHIPPED
+        self.spec = "learned" if path is None else f"learned:{path}"
+        self.model, self.cfg = load_checkpoint(self.path)
+        self.classes = [str(c) for c in self.cfg["classes"]]
+
+    @classmethod
+    def from_spec(cls, spec: str) -> "LearnedLocalizer":
+        path = spec.split(":", 1)[1] if ":" in spec else None
+        if path is not None and not path:
+            raise LocalizerSpecError("localizer 'learned:' needs a checkpoint directory, e.g. learned:runs/localizer")
+        return cls(path)
+
+    def reset(self, sim, seed: int) -> None:
+        pass
+
+    def class_index(self, object_name: str) -> int:
+        from glovla.localization.frames import category
+
+        cat = category(object_name)
+        if cat not in self.classes:
+            raise LocalizerSpecError(f"learned localizer {self.path}: knows {self.classes}, not {cat!r} "
+                                     f"(train one on frames that show it: glovla train-localizer)")
+        return self.classes.index(cat)
+
+    def estimate(self, sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(centers (2, 3) m: target, basket; confidences (2,); uv (2, 2) px)`` in the current state."""
+        from glovla.localization.frames import opencv_frame
+
+        size, camera = int(self.cfg["size"]), str(self.cfg["camera"])
+        idx = [self.class_index(sim.task.object_name), self.class_index(sim.task.basket_name)]
+        uv, z, conf = predict(self.model, self.cfg, opencv_frame(sim, camera, size)[None])
+        k, cam_to_world = sim.camera_calibration(camera, size)
+        centers = lift(uv[0, idx], z[0, idx], k, cam_to_world)
+        return centers, conf[0, idx], uv[0, idx]
+
+    def localize(self, obs: dict, sim) -> Estimate:
+        centers, conf, _ = self.estimate(sim)
+        if not np.all(np.isfinite(centers)):
+            raise LocalizerCheckpointError(f"learned localizer {self.path}: a viewing ray parallel to the floor "
+                                           f"(camera {self.cfg['camera']!r} cannot see the floor?)")
+        return Estimate(centers[0], centers[1], float(conf.min()))
