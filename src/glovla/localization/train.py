@@ -173,10 +173,10 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
         opt.zero_grad()
         loss.backward()
         opt.step()
-        losses.append(round(float(loss), 5))
+        losses.append(round(float(loss.detach()), 5))
         if bar is not None:
             bar.update(1)
-            bar.set_postfix(loss=f"{float(loss):.2f}")
+            bar.set_postfix(loss=f"{losses[-1]:.2f}")
         done = step + 1
         if done % cfg.checkpoint_every == 0 or done == cfg.steps:
             _save_state(out, model, opt, done, losses)
