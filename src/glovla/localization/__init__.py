@@ -13,8 +13,8 @@ Localizers, by spec (:func:`make_localizer`):
   N(0, SIGMA^2), SIGMA in cm) and a per-step jitter of SIGMA / 4;
 - ``depth`` - an RGB-D back-projection of a segmentation mask with the camera's intrinsics and
   extrinsics (the simulator's segmentation render stands in for a segmenter);
-- ``learned`` / ``learned:CKPT_DIR`` - a small network we train ourselves (``glovla
-  train-localizer``) finds both centers in the agentview frame, lifted to 3D with the camera's
+- ``learned`` / ``learned:CKPT_DIR`` - a small network we train ourselves (``glovla localizer
+  train``) finds both centers in the agentview frame, lifted to 3D with the camera's
   calibration; ``learned`` is the shipped checkpoint;
 - ``segmenter://HOST:PORT`` - masks from an external segmentation server (e.g. a SAM-family
   model on a GPU machine); the same depth back-projection does the rest.

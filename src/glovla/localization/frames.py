@@ -2,12 +2,14 @@
 
 The simulator gives the labels for free: every object's center (its collision bounding box's
 center, the c_j the controller uses), its projection into the agentview camera and whether any of
-it is visible (the segmentation render). To show the model more layouts than the 50 official init
-states hold, every frame moves each movable object by a random shift in the floor plane and a
-random turn about the vertical (rejected where two objects' footprints would overlap); the
-objects keep their height, so they rest as before. Half of the init states are also rendered
-under the randomized look of :mod:`glovla.randomization` (procedural floor and wall textures,
-lights, a camera jitter of a few cm and degrees).
+it is visible (the segmentation render). Each training episode starts from an official init
+state whose movable objects are then moved by a random shift in the floor plane and a random
+turn about the vertical (rejected where two objects' footprints would overlap; heights kept, so
+they rest as before), and the scripted expert then picks and places the target, so the frames
+show the arm approaching, hiding, grasping and carrying the objects as a policy's episode does.
+Frames are taken at the episode's start and at random later steps. Half of the init states
+(the odd ones) are rendered under the randomized look of :mod:`glovla.randomization`
+(procedural floor and wall textures, lights, a camera jitter of a few cm and degrees).
 
 Nothing here uses the LIBERO-Challenge scene generator, its level table, its asset lists or its
 scene files: the challenge scenes stay evaluation-only. Init states ``>= train_states`` (40-49 by
@@ -17,10 +19,9 @@ A shard (one task, one look) is an ``.npz`` of plain arrays (loaded with ``allow
 
 - ``image`` (N, S, S, 3) uint8 - agentview, OpenCV orientation (rows top-down, x right);
 - ``K`` (N, 3, 3), ``cam_to_world`` (N, 4, 4) - the camera as it was (m);
-- ``center`` (N, C, 3) m and ``visible`` (N, C) bool - per class of :data:`CLASSES` order given
-  by the shard's ``classes`` array (C names); a class absent from the scene, or present twice, is
-  not visible;
-- ``task`` (N,) int - the task index.
+- ``center`` (N, C, 3) m and ``visible`` (N, C) bool - per class, in the order of the shard's
+  ``classes`` array (C names); a class absent from the scene, or present twice, is not visible;
+- ``task`` (N,) int - the task index; ``t`` (N,) int - the control step of the frame.
 """
 
 from __future__ import annotations
@@ -50,8 +51,10 @@ class FrameConfig:
     Attributes:
         size: frame side, px.
         camera: the camera (the agentview: it sees the whole workspace and does not move with the arm).
-        train_states: official init states ``0 .. train_states - 1`` are rendered; the rest are held out.
-        per_state: perturbed layouts rendered per init state.
+        train_states: official init states ``0 .. train_states - 1`` are rendered (even ones in the
+            clean look, odd ones in the randomized look); the rest are held out.
+        per_state: frames per expert episode: the first at t = 0, the others at random steps.
+        max_steps: the expert's episode ends at success or after this many steps.
         shift_m: largest shift of an object per floor axis, m.
         turn_deg: largest turn of an object about the vertical, deg.
         seed: seeds every perturbation.
@@ -60,7 +63,8 @@ class FrameConfig:
     size: int = 128
     camera: str = "agentview"
     train_states: int = 40
-    per_state: int = 3
+    per_state: int = 6
+    max_steps: int = 160
     shift_m: float = 0.06
     turn_deg: float = 45.0
     seed: int = 0
@@ -155,7 +159,9 @@ def opencv_frame(sim, camera: str, size: int) -> np.ndarray:
 
 
 def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) -> dict[str, np.ndarray]:
-    """Frames of one task under one look (``clean`` or ``randomized``), see the module docstring."""
+    """Frames of one task under one look (``clean``: even init states, ``randomized``: odd ones)."""
+    from glovla.expert.rollout import episode_seed
+    from glovla.expert.scripted import ScriptedExpert
     from glovla.sim import get_task
 
     task = get_task(task)
@@ -167,19 +173,26 @@ def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) 
     elif look != "clean":
         raise ValueError(f"look must be 'clean' or 'randomized', got {look!r}")
     rng = np.random.default_rng([config.seed, task.index, 0 if look == "clean" else 1])
-    out: dict[str, list] = {"image": [], "K": [], "cam_to_world": [], "center": [], "visible": [], "task": []}
-    for i in range(config.train_states):
-        sim.reset(task, i, scene=scene)
-        base = sim.get_state()
-        for _ in range(config.per_state):
-            sim.raw_env.env.sim.set_state_from_flattened(base)
-            sim.raw_env.env.sim.forward()
-            perturb_layout(sim, rng, config.shift_m, config.turn_deg)
-            lab = labels(sim, classes, config.camera, config.size)
-            out["image"].append(opencv_frame(sim, config.camera, config.size))
-            for key in ("K", "cam_to_world", "center", "visible"):
-                out[key].append(lab[key])
-            out["task"].append(task.index)
+    out: dict[str, list] = {k: [] for k in ("image", "K", "cam_to_world", "center", "visible", "task", "t")}
+    for i in range(0 if look == "clean" else 1, config.train_states, 2):
+        obs = sim.reset(task, i, scene=scene)
+        perturb_layout(sim, rng, config.shift_m, config.turn_deg)
+        obs = sim.observe()
+        expert = ScriptedExpert(sim, seed=episode_seed(config.seed + 7919, task.index, i))
+        later = rng.choice(np.arange(1, config.max_steps), size=config.per_state - 1, replace=False)
+        when = {0, *(int(t) for t in later)}
+        for t in range(config.max_steps):
+            if t in when:
+                lab = labels(sim, classes, config.camera, config.size)
+                out["image"].append(opencv_frame(sim, config.camera, config.size))
+                for key in ("K", "cam_to_world", "center", "visible"):
+                    out[key].append(lab[key])
+                out["task"].append(task.index)
+                out["t"].append(t)
+            if sim.success():
+                break
+            sim.step(expert.infer(obs)["actions"][0])
+            obs = sim.observe()
     arrays = {k: np.asarray(v) for k, v in out.items()}
     arrays["classes"] = np.asarray(classes)
     return arrays

@@ -21,12 +21,13 @@ camera (LIBERO-Challenge's visual shift, LIBERO-Plus's camera axis) changes the 
 the geometry. The confidence is the softmax mass within one heatmap cell of its peak (lower of
 the two centers).
 
-**When it localizes**: once, at the episode's first observation (period = never again). The arm
-is then at its start pose, above and behind the workspace, and hides the least; the target does
-not move before the grasp and the basket does not move at all, so later estimates would only see
-more of the arm. (The ``depth`` localizer re-estimates every chunk instead.)
+**When it localizes**: every 8 control steps (one policy chunk), like the ``depth`` localizer,
+and for the same reason: the grasp guard ("object lifted", Eq. 11) and the transport's drop check
+read the object's center, so the estimate must follow the object into the hand. Its training
+frames therefore show the arm everywhere an episode takes it (see
+:mod:`glovla.localization.frames`). One extra agentview render per estimate.
 
-Trained by ``glovla train-localizer`` (:mod:`glovla.localization.train`) on frames of clean
+Trained by ``glovla localizer train`` (:mod:`glovla.localization.train`) on frames of clean
 LIBERO-Object scenes with perturbed layouts and the randomized look (:mod:`glovla.localization.frames`),
 with the policies' photometric, occluder, overlay, blur and noise augmentation (no geometric
 part: a shifted or turned frame would no longer match its calibration). Checkpoints are
@@ -71,7 +72,7 @@ def lift(uv: np.ndarray, z: np.ndarray, k: np.ndarray, cam_to_world: np.ndarray)
     o = cam_to_world[:3, 3]
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (z - o[2]) / d[..., 2]
-    return o + s[..., None] * d
+        return o + s[..., None] * d
 
 
 def _lift_torch(uv, z, k, cam_to_world):
@@ -160,7 +161,7 @@ def load_checkpoint(ckpt_dir):
     cfg_path = path / CONFIG
     if not cfg_path.is_file():
         raise LocalizerCheckpointError(f"{ckpt_dir}: no {CONFIG} (not a localizer checkpoint; "
-                                       f"train one with `glovla train-localizer --out DIR`)")
+                                       f"train one with `glovla localizer train --out DIR`)")
     try:
         cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -200,7 +201,7 @@ def predict(model, cfg: dict, images: np.ndarray):
 class LearnedLocalizer:
     """``learned`` (the shipped checkpoint) or ``learned:PATH``; see the module docstring."""
 
-    period = 10**9  #: once, at the episode's first observation
+    period = 8  #: control steps between estimates (one policy chunk)
 
     def __init__(self, path=None):
         self.path = Path(path) if path else SHIPPED
@@ -224,7 +225,7 @@ class LearnedLocalizer:
         cat = category(object_name)
         if cat not in self.classes:
             raise LocalizerSpecError(f"learned localizer {self.path}: knows {self.classes}, not {cat!r} "
-                                     f"(train one on frames that show it: glovla train-localizer)")
+                                     f"(train one on frames that show it: glovla localizer train)")
         return self.classes.index(cat)
 
     def estimate(self, sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""``glovla train-localizer``: frames, then the localizer's training (both resume on rerun).
+"""``glovla localizer train``: frames, then the localizer's training (both resume on rerun).
 
 1. Frames (:mod:`glovla.localization.frames`): one shard per (task, look), rendered by workers;
    a shard that exists is not rendered again.
@@ -153,7 +153,7 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
     if progress and start < cfg.steps:
         from tqdm import tqdm
 
-        bar = tqdm(total=cfg.steps, initial=start, desc="train-localizer", unit="step")
+        bar = tqdm(total=cfg.steps, initial=start, desc="localizer train", unit="step")
     t0 = time.perf_counter()
     model.train()
     step = start
