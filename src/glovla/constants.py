@@ -25,6 +25,11 @@ PROMPT = "prompt"  #: str, the language instruction
 #: the records' localization error; controllers read OBJECT_CENTER / BASKET_CENTER only)
 TRUE_OBJECT_CENTER = "true_object_center"
 TRUE_BASKET_CENTER = "true_basket_center"
+#: (N, 2, 3) float, m: lower and upper corners of every object's collision box except the target's
+#: and the basket's (the obstacles of the clearance planner; only with ``planner=clearance``)
+OBSTACLES = "obstacles"
+#: (2, 3) float, m: lower and upper corners of the target's collision box (the carried extent)
+OBJECT_BOUNDS = "object_bounds"
 
 PIXEL_KEYS = (IMAGE, WRIST_IMAGE)
 

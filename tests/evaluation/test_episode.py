@@ -76,3 +76,64 @@ def test_a_policy_returning_nan_is_recorded_as_an_error(sim):
 def test_missing_policy_is_a_clear_error(sim):
     rec = run_episode(sim, "ketchup", 0, {"full": object()}, EpisodeConfig(method="glovla"))
     assert "missing ['grasp', 'place']" in rec["error"]
+
+
+def _block(sim, obstacle: str, frac: float):
+    """``sim.reset`` that then moves ``obstacle`` onto the floor-plane line from the target to the basket."""
+    reset = sim.reset
+
+    def moved(*args, **kwargs):
+        reset(*args, **kwargs)
+        env = sim.raw_env.env
+        t, b = sim.object_center(), sim.basket_center()
+        joint = env.objects_dict[obstacle].joints[-1]
+        q = np.array(env.sim.data.get_joint_qpos(joint))
+        q[:2] = t[:2] + frac * (b[:2] - t[:2])
+        env.sim.data.set_joint_qpos(joint, q)
+        env.sim.forward()
+        return sim.observe()
+
+    return moved
+
+
+def test_the_clearance_planner_lifts_over_a_moved_obstacle_and_hands_off_where_the_straight_law_does(sim, monkeypatch):
+    from glovla.control.planning import PlannerConfig, path_is_free
+
+    monkeypatch.setattr(sim, "reset", _block(sim, "milk_1", 0.35))
+    runs = {p: run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(transport=TransportConfig(planner=p)))
+            for p in ("straight", "clearance")}
+    straight, planned = runs["straight"], runs["clearance"]
+    assert straight["success"] and planned["success"] and planned["error"] is None
+    assert straight["paths"] == [] and [p["mode"] for p in planned["paths"]] == ["app", "trans"]
+    up, *rest = [np.array(w) for w in planned["paths"][1]["waypoints"]]  # the carton stands in the way
+    assert len(rest) >= 1 and up[2] > 0.2  # first straight up (above where the can was lifted), then on
+    for path, h in zip(planned["paths"], planned["handoffs"]):
+        np.testing.assert_allclose(path["waypoints"][-1], h["target"], atol=1e-5)  # the same handoff points
+    # the transport plan's legs clear the inflated carton for a can hanging 0.07 m under the hand
+    milk = sim.body_boxes()["milk_1"].bounds(sim.raw_env.env.sim.data)
+    assert path_is_free(up, rest, [milk], PlannerConfig(), below=0.07)
+    assert not path_is_free(up - np.array([0, 0, up[2] - 0.12]), rest, [milk], PlannerConfig(), below=0.07)
+    for rec in (straight, planned):
+        assert "milk_1" not in rec["contacts"]["objects"]
+
+
+def test_contacts_count_the_steps_the_robot_touches_another_object(sim):
+    class IntoTheMilk:
+        """Drives the open gripper down onto the milk carton (a non-target object of alphabet soup)."""
+
+        def infer(self, obs):
+            milk = sim.body_boxes()["milk_1"].center(sim.raw_env.env.sim.data)
+            a = np.zeros((1, 7))
+            a[0, :3] = np.clip((milk - obs["eef_pos"]) / 0.05, -1, 1)
+            a[0, 6] = -1.0
+            return {"actions": a}
+
+        def reset(self):
+            pass
+
+    rec = run_episode(sim, "alphabet_soup", 0, {"full": IntoTheMilk()}, EpisodeConfig(method="fullvla", max_steps=80))
+    assert rec["error"] is None and not rec["success"]
+    assert "milk_1" in rec["contacts"]["objects"] and 5 <= rec["contacts"]["steps"] <= 80
+    assert "alphabet_soup_1" not in rec["contacts"]["objects"] and "basket_1" not in rec["contacts"]["objects"]
+    clean = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla"))
+    assert clean["contacts"]["steps"] < 10 and "alphabet_soup_1" not in clean["contacts"]["objects"]

@@ -42,6 +42,9 @@ def test_cost_table_and_formats():
     c = cost_table(_records())
     assert c["rows"][0][:5] == ["fullvla", "20", "0", "70.0", "30.0"]
     assert c["rows"][1][4] == "12.0" and c["rows"][1][6] == "24.0"
+    assert c["header"][-1] == "contact steps / ep" and c["rows"][0][-1] == "-"  # not measured in these
+    touched = [{**r, "contacts": {"steps": 2 * (i % 2), "objects": []}} for i, r in enumerate(_records())]
+    assert [row[-1] for row in cost_table(touched)["rows"]] == ["1.0", "1.0"]
     md, csv_, tex = to_markdown(c), to_csv(c), to_latex(c)
     assert md.count("\n| glovla |") == 1 and csv_.splitlines()[0].startswith("method,episodes")
     assert r"\toprule" in tex and "success \\%" in tex

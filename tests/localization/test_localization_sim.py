@@ -57,3 +57,34 @@ def test_a_noisy_episode_records_its_error_at_each_handoff(sim):
         assert np.linalg.norm(np.subtract(h["center"], h["true_center"])) == pytest.approx(h["localization_error"])
     clean = run_episode(sim, "milk", 0, policies, EpisodeConfig(), seed=3)
     assert clean["localizer"] is None and "localization_error" not in clean["handoffs"][0]
+
+
+def test_learned_localizer_frames_label_what_the_camera_sees(sim):
+    from glovla.localization import frames as fr
+
+    classes = fr.suite_classes(range(10))
+    assert len(classes) == 11 and "basket" in classes and "alphabet_soup" in classes
+    base = sim.reset("butter", 0)
+    d = fr.render_shard(sim, "butter", "clean", classes, fr.FrameConfig(train_states=1, per_state=3, max_steps=60))
+    assert d["image"].shape == (3, 128, 128, 3) and d["t"][0] == 0
+    # the layout was perturbed: the target starts elsewhere than the official init state puts it
+    butter = classes.index("butter")
+    assert np.linalg.norm(d["center"][0, butter, :2] - base[K.OBJECT_CENTER][:2]) > 1e-3
+    # labels of a perturbed layout: no footprints overlap; visible centers project inside the
+    # frame, near the middle of their segmentation mask
+    sim.reset("ketchup", 3)
+    assert fr.perturb_layout(sim, np.random.default_rng(0), 0.06, 45.0) >= 1
+    boxes = [b.bounds(sim.raw_env.env.sim.data) for b in sim.body_boxes().values()]
+    for i, (lo, hi) in enumerate(boxes):
+        assert not fr._overlaps(lo, hi, boxes[:i] + boxes[i + 1:], 0.0)
+    lab = fr.labels(sim, classes, "agentview", 128)
+    seg = sim.render_depth_segmentation("agentview", 128)["body"]
+    uv = fr.project(lab["center"], lab["K"], lab["cam_to_world"])
+    names = {fr.category(n): n for n in sim.body_boxes()}
+    assert lab["visible"].sum() >= 5
+    for c in np.flatnonzero(lab["visible"]):
+        assert 0 <= uv[c, 0] < 128 and 0 <= uv[c, 1] < 128
+        rows, cols = np.nonzero(seg == sim.body_id(names[classes[c]]))
+        assert np.hypot(cols.mean() + 0.5 - uv[c, 0], rows.mean() + 0.5 - uv[c, 1]) < 6.0, classes[c]
+    np.testing.assert_array_equal(fr.opencv_frame(sim, "agentview", 128),
+                                  sim.render_depth_segmentation("agentview", 128)["rgb"])

@@ -64,6 +64,8 @@ class ControllerLog:
         exits: one :class:`ModeExit` per mode exit, in order.
         retries: one dict per local-recovery retry (``t``, ``mode``, ``check``, ``to``; GloVLA
             with ``recovery`` > 0).
+        paths: one dict per planned transport path (``t``, ``mode``, ``waypoints`` in m; GloVLA
+            with ``planner`` = ``clearance``).
     """
 
     steps_per_mode: Mapping[str, int]
@@ -71,6 +73,7 @@ class ControllerLog:
     handoffs: tuple[Handoff, ...] = ()
     exits: tuple[ModeExit, ...] = ()
     retries: tuple[dict, ...] = ()
+    paths: tuple[dict, ...] = ()
 
     @classmethod
     def of(cls, ctrl: Controller) -> ControllerLog:
@@ -78,7 +81,8 @@ class ControllerLog:
         return cls(steps_per_mode=dict(ctrl.steps_per_mode),
                    mode_timeline=tuple((int(t), str(m)) for t, m in ctrl.mode_timeline),
                    handoffs=tuple(dict(h) for h in ctrl.handoffs), exits=tuple(dict(e) for e in ctrl.exits),
-                   retries=tuple(dict(r) for r in getattr(ctrl, "retries", ())))
+                   retries=tuple(dict(r) for r in getattr(ctrl, "retries", ())),
+                   paths=tuple(dict(p) for p in getattr(ctrl, "paths", ())))
 
     @classmethod
     def of_record(cls, record: Mapping) -> ControllerLog:
@@ -86,13 +90,13 @@ class ControllerLog:
         return cls(steps_per_mode=dict(record.get("steps_per_mode") or {}),
                    mode_timeline=tuple((int(t), str(m)) for t, m in record.get("mode_timeline") or ()),
                    handoffs=tuple(record.get("handoffs") or ()), exits=tuple(record.get("exits") or ()),
-                   retries=tuple(record.get("retries") or ()))
+                   retries=tuple(record.get("retries") or ()), paths=tuple(record.get("paths") or ()))
 
     def record_fields(self) -> dict:
         """The record's controller-log fields, JSON-ready."""
         return {"steps_per_mode": dict(self.steps_per_mode), "mode_timeline": [list(x) for x in self.mode_timeline],
                 "handoffs": [dict(h) for h in self.handoffs], "exits": [dict(e) for e in self.exits],
-                "retries": [dict(r) for r in self.retries]}
+                "retries": [dict(r) for r in self.retries], "paths": [dict(p) for p in self.paths]}
 
     def first_budget_exit(self) -> ModeExit | None:
         """The first exit by a spent step budget (where a failed episode went wrong), or None."""

@@ -32,6 +32,12 @@ control back to the transport controller instead of on:
 
 Each retry is logged in ``retries`` (``t``, ``mode``, ``check``, ``to``); a retry into app
 re-measures the object's resting height. The episode's step limit still bounds everything.
+
+Collision-aware transport (beyond the paper; ``TransportConfig.planner = "clearance"``): in app and
+trans the law of Eq. 8 aims at the waypoints of :func:`glovla.control.planning.clearance_path`
+(planned on mode entry from ``obs[OBSTACLES]``, again when the handoff point moves by more than
+1 cm) instead of at p_h directly; the guards are unchanged. Each plan is logged in ``paths``
+(``t``, ``mode``, ``waypoints``).
 """
 
 from __future__ import annotations
@@ -40,8 +46,17 @@ import enum
 
 import numpy as np
 
-from glovla.constants import BASKET_CENTER, EEF_POS, OBJECT_CENTER, TRUE_BASKET_CENTER, TRUE_OBJECT_CENTER
+from glovla.constants import (
+    BASKET_CENTER,
+    EEF_POS,
+    OBJECT_BOUNDS,
+    OBJECT_CENTER,
+    OBSTACLES,
+    TRUE_BASKET_CENTER,
+    TRUE_OBJECT_CENTER,
+)
 from glovla.control.chunking import ChunkBroker
+from glovla.control.planning import PlannerConfig, clearance_path
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
 from glovla.policies.base import Policy
 
@@ -111,6 +126,7 @@ class HybridPolicy:
         self._budgets = {Mode.APP: config.N_app, Mode.GRASP: config.N_grasp,
                          Mode.TRANS: config.N_trans, Mode.PLACE: config.N_place}
         self.mode: Mode | None = None  # None until reset
+        self._planner = PlannerConfig() if config.planner == "clearance" else None
 
     # ---------------------------------------------------------------------------------------
     def reset(self, obs: dict) -> None:
@@ -127,6 +143,9 @@ class HybridPolicy:
         self.handoffs: list[dict] = []
         self.exits: list[dict] = []
         self.retries: list[dict] = []
+        self.paths: list[dict] = []
+        self._path: list[np.ndarray] | None = None
+        self._wp = 0
 
     @property
     def done(self) -> bool:
@@ -145,6 +164,32 @@ class HybridPolicy:
         if self.mode is Mode.APP:
             return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o())
         return handoff_position(_vec3(obs, BASKET_CENTER), self.config.delta_b())
+
+    def _aim(self, obs: dict) -> np.ndarray:
+        """What the law of Eq. 8 drives toward now: p_h, or the planner's current waypoint, (3,) m."""
+        goal = self._target(obs)
+        if self._planner is None:
+            return goal
+        p_ee = _vec3(obs, EEF_POS)
+        if self._path is None or np.linalg.norm(self._path[-1] - goal) > 0.01:
+            self._path, self._wp = self._plan(obs, p_ee, goal), 0
+            self.paths.append({"t": self.t, "mode": self.mode.value,
+                               "waypoints": [np.round(w, 5).tolist() for w in self._path]})
+        tol = self._planner.waypoint_tol
+        while self._wp < len(self._path) - 1 and np.linalg.norm(p_ee - self._path[self._wp]) <= tol:
+            self._wp += 1
+        return self._path[self._wp]
+
+    def _plan(self, obs: dict, p_ee: np.ndarray, goal: np.ndarray) -> list[np.ndarray]:
+        if OBSTACLES not in obs:
+            raise KeyError(f"planner 'clearance' needs obs[{OBSTACLES!r}] (the episode runner adds it)")
+        boxes = [(np.asarray(b[0], float), np.asarray(b[1], float)) for b in np.asarray(obs[OBSTACLES], float)]
+        below = radius = None
+        if self.mode is Mode.TRANS and OBJECT_BOUNDS in obs:  # the carried object hangs under the hand
+            lo, hi = np.asarray(obs[OBJECT_BOUNDS], float)
+            below = max(self._planner.below, float(p_ee[2] - lo[2]))
+            radius = max(self._planner.radius, 0.5 * float(np.linalg.norm(hi[:2] - lo[:2])))
+        return clearance_path(p_ee, goal, boxes, self._planner, below=below, radius=radius)
 
     def _guard(self, obs: dict, success: bool) -> str | None:
         """Which guard of Eq. 11 fires for the current mode at time t, or None."""
@@ -222,6 +267,7 @@ class HybridPolicy:
             else:
                 self.mode = _NEXT[self.mode]
             self.t_mode = self.t
+            self._path = None  # a controller mode plans its own path on entry
             for b in self._brokers.values():  # a learned mode re-queries its policy on entry
                 b.clear()
             self.mode_timeline.append((self.t, self.mode.value))
@@ -241,7 +287,7 @@ class HybridPolicy:
             self.queries += int(queried)
         else:
             action = controller_action(
-                self._target(obs), _vec3(obs, EEF_POS), self.config.K_p, self.config.S,
+                self._aim(obs), _vec3(obs, EEF_POS), self.config.K_p, self.config.S,
                 gripper_open=self.mode is Mode.APP,
             )
         self.steps_per_mode[self.mode.value] += 1

@@ -15,6 +15,9 @@ import numpy as np
 from glovla.constants import ACTION_DIM, OSC_POS_SCALE_M
 from glovla.gripper import paper_to_libero
 
+#: ``TransportConfig.planner`` values
+PLANNERS = ("straight", "clearance")
+
 
 @dataclass(frozen=True)
 class TransportConfig:
@@ -46,6 +49,9 @@ class TransportConfig:
         n_act: actions executed from each learned-policy chunk before re-querying.
         recovery: retries K of a failed local phase within the episode (0, the paper's switching
             policy, gives up on a spent budget; see :class:`glovla.control.switching.HybridPolicy`).
+        planner: what the controller's law aims at: ``straight`` (the handoff point itself, the
+            paper's Eq. 8) or ``clearance`` (waypoints over the obstacles on the way,
+            :mod:`glovla.control.planning`; beyond the paper).
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
@@ -62,6 +68,7 @@ class TransportConfig:
     lift_margin: float = 0.05
     n_act: int = 8
     recovery: int = 0
+    planner: str = "straight"
 
     def __post_init__(self):
         for name in ("rho_o", "rho_b"):
@@ -79,6 +86,8 @@ class TransportConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"TransportConfig.{name} must be an int >= 1, got {value!r}")
+        if self.planner not in PLANNERS:
+            raise ValueError(f"TransportConfig.planner must be one of {PLANNERS}, got {self.planner!r}")
         if not (isinstance(self.recovery, int) and self.recovery >= 0):
             raise ValueError(f"TransportConfig.recovery must be an int >= 0, got {self.recovery!r}")
 

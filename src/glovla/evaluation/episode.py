@@ -104,6 +104,49 @@ def check_policies(method: str, policies: dict[str, Policy]) -> None:
         raise ValueError(f"method {method!r} needs policies {list(need)}; missing {missing}")
 
 
+class ContactCounter:
+    """The collision metric of a record (``contacts``): control steps in which the robot or the
+    target touches another object (the basket and the floor do not count) in a way it did not at
+    the episode's start (objects that start in contact stay out of it), and the objects touched."""
+
+    def __init__(self, sim: LiberoSim, target_name: str, basket_name: str):
+        self._sim = sim
+        self._names = {sim.body_id(n): n for n in sim.body_boxes() if n not in (target_name, basket_name)}
+        self._obstacles = np.array(sorted(self._names), dtype=np.int64)
+        self._movers = np.array([sim.robot_root(), sim.body_id(target_name)], dtype=np.int64)
+        self._start = self._pairs()
+        self.steps = 0
+        self.objects: set[str] = set()
+
+    def _pairs(self) -> set[tuple[int, int]]:
+        r = self._sim.contact_roots()
+        ab = np.isin(r[:, 0], self._movers) & np.isin(r[:, 1], self._obstacles)
+        ba = np.isin(r[:, 1], self._movers) & np.isin(r[:, 0], self._obstacles)
+        pairs = np.concatenate([r[ab], r[ba][:, ::-1]])
+        return {(int(a), int(b)) for a, b in pairs}
+
+    def update(self) -> None:
+        new = self._pairs() - self._start
+        if new:
+            self.steps += 1
+            self.objects |= {self._names[b] for _, b in new}
+
+    def to_dict(self) -> dict:
+        return {"steps": int(self.steps), "objects": sorted(self.objects)}
+
+
+def with_geometry(obs: dict, sim: LiberoSim, target_name: str, basket_name: str) -> dict:
+    """``obs`` plus the collision boxes the clearance planner reads (:data:`K.OBSTACLES`,
+    :data:`K.OBJECT_BOUNDS`; privileged geometry, as a robot's depth map would give it)."""
+    data = sim.raw_env.env.sim.data
+    boxes = sim.body_boxes()
+    out = dict(obs)
+    out[K.OBSTACLES] = np.array([np.stack(b.bounds(data)) for n, b in boxes.items()
+                                 if n not in (target_name, basket_name)]).reshape(-1, 2, 3)
+    out[K.OBJECT_BOUNDS] = np.stack(boxes[target_name].bounds(data))
+    return out
+
+
 def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
                 config: EpisodeConfig | None = None, seed: int = 0, policy_id: str = "",
                 scene: str | None = None) -> dict:
@@ -158,22 +201,32 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
                 est, est_t = loc.localize(o, sim), sim.t
             return apply_estimate(o, est)
 
-        obs = localized(obs)
+        planned = config.method == K.GLOVLA and config.transport.planner != "straight"
+        carried = target.object_name if target is not None and target.object_name else task.object_name
+
+        def observed(o):  # the localizer's centers; the planner's boxes when it plans
+            o = localized(o)
+            return with_geometry(o, sim, carried, task.basket_name) if planned else o
+
+        contacts = ContactCounter(sim, task.object_name, task.basket_name)
+        obs = observed(obs)
         ctrl.reset(obs)
         while sim.t < max_steps and not success:
             ctrl.advance(obs, success)
             if ctrl.done:
                 break
             if ctrl.needs_pixels():
-                obs = localized(sim.observe(pixels=True))
+                obs = observed(sim.observe(pixels=True))
                 if config.record_video:
                     frames.append(obs[K.IMAGE])
             elif config.record_video:  # a frame for the video only: not counted as a policy render
                 frames.append(sim.render(sim.config.agentview_camera))
                 video_renders += 1
             sim.step(ctrl.act(obs))
-            obs = localized(sim.observe())
+            contacts.update()
+            obs = observed(sim.observe())
             success = sim.success()
+        record.contacts = contacts.to_dict()
         record.success = bool(success)
     except Exception as exc:  # recorded, never silently counted as a plain failure
         record.error = f"{type(exc).__name__}: {exc}"

@@ -16,6 +16,8 @@ Schema versions:
   for FullVLA and before: the task's object, by the privileged identifier), ``localizer``
   (GloVLA's localizer spec when not the privileged one; ``None``: the simulator's centers) and
   ``retries`` (local recovery; empty before and with ``recovery`` 0).
+- 4: adds ``paths`` (the clearance planner's waypoints; empty before and with the straight law)
+  and ``contacts`` (the collision metric; ``None`` before: not measured).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from glovla.errors import UserError
 
-SCHEMA = 3
+SCHEMA = 4
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
@@ -49,7 +51,12 @@ class EpisodeRecord:
     ``mode_timeline`` (``[t, mode]`` at each mode entry), ``handoffs`` (per controller exit:
     ``p_ee``, ``target``, ``center`` in m, ``error`` and ``center_distance`` in m, ``guard``),
     ``exits`` (per mode exit: ``t``, ``mode``, ``guard``), ``retries`` (local recovery: ``t``,
-    ``mode``, ``check``, ``to``; empty unless ``recovery`` > 0).
+    ``mode``, ``check``, ``to``; empty unless ``recovery`` > 0), ``paths`` (the clearance
+    planner's plans: ``t``, ``mode``, ``waypoints`` in m; empty with the straight law).
+
+    Collisions (every method): ``contacts`` = ``{"steps": control steps in which the robot or the
+    target touched another object (not the basket) in a way it did not at t = 0, "objects": the
+    objects touched}``; ``None`` in records from before it was measured.
 
     Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
     the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after
@@ -84,6 +91,8 @@ class EpisodeRecord:
     handoffs: list = field(default_factory=list)
     exits: list = field(default_factory=list)
     retries: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    contacts: dict | None = None
     policy_queries: int = 0
     policy_time_s: float = 0.0
     renders: int = 0

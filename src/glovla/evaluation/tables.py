@@ -79,9 +79,11 @@ def table1(records: list[dict]) -> dict:
 
 
 def cost_table(records: list[dict]) -> dict:
-    """Per method: policy queries, policy time, renders, steps and wall time per episode."""
+    """Per method: policy queries, policy time, renders, steps, wall time and the collision metric
+    (control steps with a new contact between the robot or the target and another object, per
+    episode; ``-`` where no record measured it) per episode."""
     header = ["method", "episodes", "errors", "success %", "queries / ep", "policy s / ep", "renders / ep",
-              "steps / ep", "wall s / ep"]
+              "steps / ep", "wall s / ep", "contact steps / ep"]
     body = []
     # episodes recorded as video also rendered a frame on every step: their wall time is not the
     # method's, so they are left out of the cost averages (but counted in episodes and errors)
@@ -96,9 +98,11 @@ def cost_table(records: list[dict]) -> dict:
             return float(np.mean([r[k] for r in ok])) if ok else float("nan")
 
         errors = sum(1 for r in rs if r.get("error"))
+        touched = [r["contacts"]["steps"] for r in rs if not r.get("error") and r.get("contacts")]
         body.append([m, str(len(ok)), str(errors), f"{100 * mean('success'):.1f}",
                      f"{mean('policy_queries'):.1f}", f"{mean('policy_time_s'):.3f}", f"{mean('renders'):.1f}",
-                     f"{mean('steps'):.1f}", f"{mean('wall_s'):.2f}"])
+                     f"{mean('steps'):.1f}", f"{mean('wall_s'):.2f}",
+                     f"{np.mean(touched):.1f}" if touched else "-"])
     title = "Inference cost per episode" + (" (episodes recorded as video left out)" if has_plain and any(
         r.get("video") for r in records) else "")
     return {"title": title, "header": header, "rows": body}

@@ -558,6 +558,23 @@ class LiberoSim:
         return (pinhole_intrinsics(float(model.cam_fovy[cam]), size, size),
                 camera_to_world(msim.data.cam_xpos[cam], msim.data.cam_xmat[cam]))
 
+    def contact_roots(self) -> np.ndarray:
+        """The top-level bodies (``model.body_rootid``) of both sides of every current contact, (ncon, 2) int."""
+        inner = self.raw_env.env
+        m, d = inner.sim.model._model, inner.sim.data._data
+        n = int(d.ncon)
+        if n == 0:
+            return np.zeros((0, 2), dtype=np.int64)
+        geoms = np.stack([d.contact.geom1[:n], d.contact.geom2[:n]], axis=1)
+        return np.asarray(m.body_rootid)[np.asarray(m.geom_bodyid)[geoms]].astype(np.int64)
+
+    def robot_root(self) -> int:
+        """The top-level body of the robot (arm, gripper and mount), as :meth:`contact_roots` labels it."""
+        inner = self.raw_env.env
+        m = inner.sim.model._model
+        base = inner.robots[0].robot_model.root_body
+        return int(m.body_rootid[inner.sim.model.body_name2id(base)])
+
     def body_id(self, object_name: str) -> int:
         """MuJoCo body id of a LIBERO object (``butter_1``), as :meth:`render_depth_segmentation` labels it."""
         return int(self.raw_env.env.obj_body_id[object_name])
