@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("glovla.challenge", "glovla.liberoplus", "glovla.scenes", "glovla.localization", "glovla.randomization"),
     # 5 agents and data: the demo/clip file schema, the expert, clips, learned policies, remote clients
     ("glovla.datafile", "glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla",
-     "glovla.policies.clients", "glovla.policies.oracle"),
+     "glovla.policies.clients", "glovla.policies.oracle", "glovla.localization.frames", "glovla.localization.train"),
     # 6 making policies from specs, serving them
     ("glovla.policies.factory", "glovla.policies.server"),
     # 7 evaluation: one episode, the protocol, corruptions, videos

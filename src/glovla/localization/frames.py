@@ -34,14 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from glovla.io import atomic_path
+from glovla.localization.learned import category, opencv_frame  # noqa: F401 (re-exported)
 
 #: pixels of a class's segmentation below which it counts as not visible
 MIN_VISIBLE_PX = 3
-
-
-def category(object_name: str) -> str:
-    """LIBERO's object category of an instance name: ``alphabet_soup_1`` -> ``alphabet_soup``."""
-    return re.sub(r"_\d+$", "", str(object_name))
 
 
 @dataclass(frozen=True)
@@ -151,11 +147,6 @@ def labels(sim, classes: list[str], camera: str, size: int) -> dict:
         visible[c] = int((seg == sim.body_id(name)).sum()) >= MIN_VISIBLE_PX
     k, cam_to_world = sim.camera_calibration(camera, size)
     return {"center": center, "visible": visible, "K": k, "cam_to_world": cam_to_world}
-
-
-def opencv_frame(sim, camera: str, size: int) -> np.ndarray:
-    """The camera's RGB frame (S, S, 3) uint8 in OpenCV's orientation, through the scene's render path."""
-    return np.ascontiguousarray(sim.render(camera, size)[:, ::-1])
 
 
 def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) -> dict[str, np.ndarray]:

@@ -37,6 +37,7 @@ part: a shifted or turned frame would no longer match its calibration). Checkpoi
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,16 @@ class LocalizerCheckpointError(UserError, ValueError):
 
 
 # ------------------------------------------------------------------------------------ geometry
+def category(object_name: str) -> str:
+    """LIBERO's object category of an instance name: ``alphabet_soup_1`` -> ``alphabet_soup``."""
+    return re.sub(r"_\d+$", "", str(object_name))
+
+
+def opencv_frame(sim, camera: str, size: int) -> np.ndarray:
+    """The camera's RGB frame (S, S, 3) uint8 in OpenCV's orientation, through the scene's render path."""
+    return np.ascontiguousarray(sim.render(camera, size)[:, ::-1])
+
+
 def lift(uv: np.ndarray, z: np.ndarray, k: np.ndarray, cam_to_world: np.ndarray) -> np.ndarray:
     """World points (..., 3) m on the viewing rays of pixels ``uv`` (..., 2) at heights ``z`` (...) m.
 
@@ -220,8 +231,6 @@ class LearnedLocalizer:
         pass
 
     def class_index(self, object_name: str) -> int:
-        from glovla.localization.frames import category
-
         cat = category(object_name)
         if cat not in self.classes:
             raise LocalizerSpecError(f"learned localizer {self.path}: knows {self.classes}, not {cat!r} "
@@ -230,8 +239,6 @@ class LearnedLocalizer:
 
     def estimate(self, sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(centers (2, 3) m: target, basket; confidences (2,); uv (2, 2) px)`` in the current state."""
-        from glovla.localization.frames import opencv_frame
-
         size, camera = int(self.cfg["size"]), str(self.cfg["camera"])
         idx = [self.class_index(sim.task.object_name), self.class_index(sim.task.basket_name)]
         uv, z, conf = predict(self.model, self.cfg, opencv_frame(sim, camera, size)[None])
