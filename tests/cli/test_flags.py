@@ -86,6 +86,12 @@ def test_overrides_are_typed_by_the_default_and_validated():
         parse_overrides(Toy, "--toy", ["count=x"])
     with pytest.raises(ValueError, match="count must be >= 1"):
         parse_overrides(Toy, "--toy", ["count=0"])
+    assert parse_overrides(Toy, "--toy", ["name=cube"]) == {"name": "cube"}  # a string field stays a string
+    from glovla.control.transport import TransportConfig
+
+    assert parse_overrides(TransportConfig, "--transport", ["planner=clearance"]) == {"planner": "clearance"}
+    with pytest.raises(ValueError, match="--transport: .*planner must be one of"):
+        parse_overrides(TransportConfig, "--transport", ["planner=rrt"])
 
 
 # -- the commands' flags are their configs' fields ---------------------------------------------

@@ -170,6 +170,8 @@ def parse_overrides(cls, flag: str, items) -> dict:
         try:
             if isinstance(default, tuple):
                 out[key] = tuple(float(v) for v in val.split(","))
+            elif isinstance(default, str):
+                out[key] = val
             elif isinstance(default, int):
                 out[key] = int(val)
             else:
@@ -177,7 +179,10 @@ def parse_overrides(cls, flag: str, items) -> dict:
         except ValueError:
             raise ValueError(f"{flag} {item!r}: {val!r} is not a valid value for {key} "
                              f"(default {default!r})") from None
-    cls(**out)
+    try:
+        cls(**out)
+    except ValueError as exc:
+        raise ValueError(f"{flag}: {exc}") from None
     return out
 
 
