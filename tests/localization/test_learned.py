@@ -179,3 +179,15 @@ def test_shards_round_trip_and_must_share_their_classes(tmp_path):
     with pytest.raises(ValueError, match="differ"):
         read_shards([tmp_path / "a.npz", tmp_path / "c.npz"])
     assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_the_heatmap_loss_is_lowest_for_a_heatmap_peaked_at_the_target():
+    from glovla.localization.train import heatmap_ce
+
+    uv = torch.tensor([[[82.0, 42.0]]])  # the center of cell (row 10, col 20) of a 32 x 32 map on 128 px
+    rows, cols = torch.meshgrid(torch.arange(32.0), torch.arange(32.0), indexing="ij")
+    right = (-0.5 * ((rows - 10) ** 2 + (cols - 20) ** 2)).view(1, 1, 32, 32)  # the target's own log-Gaussian
+    wrong = (-0.5 * ((rows - 20) ** 2 + (cols - 10) ** 2)).view(1, 1, 32, 32)
+    flat = heatmap_ce(torch.zeros(1, 1, 32, 32), uv, 128)
+    assert heatmap_ce(right, uv, 128) < flat < heatmap_ce(wrong, uv, 128)
+    assert flat.item() == pytest.approx(math.log(1024), rel=1e-6)  # uniform: log of the cell count

@@ -7,7 +7,7 @@ from glovla.cli.flags import add_config_flags, config_from_args, index_set, prin
 #: FrameConfig fields that are flags of ``glovla localizer train``
 FRAME_FLAGS = ("size", "train_states", "per_state", "shift_m", "turn_deg")
 #: LocalizerTrainConfig fields that are flags of ``glovla localizer train``
-TRAIN_FLAGS = ("steps", "batch", "lr", "width", "z_weight", "threads", "seed")
+TRAIN_FLAGS = ("steps", "batch", "lr", "width", "z_weight", "heatmap_weight", "threads", "seed")
 
 
 def cmd_localizer_train(args) -> int:

@@ -4,7 +4,12 @@
    a shard that exists is not rendered again.
 2. Training: Adam on the per-class loss
 
-       L = mean over visible classes of  |u_hat - u| + |v_hat - v|  (px)  +  w_z |z_hat - z|  (cm),
+       L = mean over visible classes of  |u_hat - u| + |v_hat - v|  (px)  +  w_z |z_hat - z|  (cm)
+                                          +  w_h CE(softmax(heatmap), G(u, v)),
+
+   where G is a Gaussian of one heatmap cell around the true projection (the cross-entropy gives
+   the heatmap a gradient everywhere from the first step; the soft-argmax's own is weak while the
+   heatmap is flat),
 
    with the policies' augmentation minus its geometric part (see :mod:`glovla.localization.learned`).
    Batches depend only on (seed, step), and every ``checkpoint_every`` steps the weights, Adam's
@@ -42,6 +47,7 @@ class LocalizerTrainConfig:
         lr: peak learning rate (cosine decay to lr / 20 after a 50-step warm-up).
         width: the network's base channel count.
         z_weight: weight of the height error (per cm) against the pixel error (per px).
+        heatmap_weight: weight of the heatmap's cross-entropy against a Gaussian at the target.
         augment: the policies' augmentation preset the photometric part comes from.
         threads: torch threads.
         checkpoint_every: steps between resumable checkpoints.
@@ -53,6 +59,7 @@ class LocalizerTrainConfig:
     lr: float = 2e-3
     width: int = 16
     z_weight: float = 0.5
+    heatmap_weight: float = 1.0
     augment: str = "robust"
     threads: int = 1
     checkpoint_every: int = 100
@@ -85,6 +92,22 @@ def targets(data: dict) -> dict[str, np.ndarray]:
     for i in range(n):
         uv[i] = fr.project(data["center"][i], data["K"][i], data["cam_to_world"][i])
     return {"uv": uv}
+
+
+def heatmap_ce(logits, uv, size: int):
+    """Cross-entropy (B, C) of the heatmaps' softmax against a Gaussian of one cell's sigma
+    around the target pixels ``uv`` (B, C, 2) px of an S x S frame."""
+    torch = require("torch")
+    b, c, h, w = logits.shape
+    cy = (torch.arange(h, dtype=logits.dtype) + 0.5) * (size / h)
+    cx = (torch.arange(w, dtype=logits.dtype) + 0.5) * (size / w)
+    sig = size / w
+    gy = torch.exp(-0.5 * ((cy.view(1, 1, h) - uv[..., 1:2]) / sig) ** 2)  # (B, C, h)
+    gx = torch.exp(-0.5 * ((cx.view(1, 1, w) - uv[..., 0:1]) / sig) ** 2)  # (B, C, w)
+    g = gy[..., :, None] * gx[..., None, :]
+    g = g / g.sum((-2, -1), keepdim=True).clamp(min=1e-12)
+    logp = torch.log_softmax(logits.reshape(b, c, h * w), -1).reshape(b, c, h, w)
+    return -(g * logp).sum((-2, -1))
 
 
 def _save_state(out: Path, model, opt, step: int, losses: list) -> None:
@@ -169,7 +192,10 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
         m = vis_t[idx].float()
         err_px = (uv - uv_t[idx]).abs().sum(-1)
         err_z = (z - ctr_t[idx][..., 2]).abs() * 100.0
-        loss = ((err_px + cfg.z_weight * err_z) * m).sum() / m.sum().clamp(min=1.0)
+        per = err_px + cfg.z_weight * err_z
+        if cfg.heatmap_weight > 0:
+            per = per + cfg.heatmap_weight * heatmap_ce(logits, uv_t[idx], size)
+        loss = (per * m).sum() / m.sum().clamp(min=1.0)
         opt.zero_grad()
         loss.backward()
         opt.step()
