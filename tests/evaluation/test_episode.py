@@ -135,5 +135,8 @@ def test_contacts_count_the_steps_the_robot_touches_another_object(sim):
     assert rec["error"] is None and not rec["success"]
     assert "milk_1" in rec["contacts"]["objects"] and 5 <= rec["contacts"]["steps"] <= 80
     assert "alphabet_soup_1" not in rec["contacts"]["objects"] and "basket_1" not in rec["contacts"]["objects"]
+    assert rec["contacts"]["steps_by_mode"] == {"full": rec["contacts"]["steps"]}
     clean = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla"))
     assert clean["contacts"]["steps"] < 10 and "alphabet_soup_1" not in clean["contacts"]["objects"]
+    assert sum(clean["contacts"]["steps_by_mode"].values()) == clean["contacts"]["steps"]
+    assert set(clean["contacts"]["steps_by_mode"]) <= {"app", "grasp", "trans", "place"}

@@ -107,7 +107,8 @@ def check_policies(method: str, policies: dict[str, Policy]) -> None:
 class ContactCounter:
     """The collision metric of a record (``contacts``): control steps in which the robot or the
     target touches another object (the basket and the floor do not count) in a way it did not at
-    the episode's start (objects that start in contact stay out of it), and the objects touched."""
+    the episode's start (objects that start in contact stay out of it), the objects touched, and
+    the steps per controller mode (``app``/``grasp``/``trans``/``place``; FullVLA: ``full``)."""
 
     def __init__(self, sim: LiberoSim, target_name: str, basket_name: str):
         self._sim = sim
@@ -116,6 +117,7 @@ class ContactCounter:
         self._movers = np.array([sim.robot_root(), sim.body_id(target_name)], dtype=np.int64)
         self._start = self._pairs()
         self.steps = 0
+        self.by_mode: dict[str, int] = {}
         self.objects: set[str] = set()
 
     def _pairs(self) -> set[tuple[int, int]]:
@@ -125,14 +127,17 @@ class ContactCounter:
         pairs = np.concatenate([r[ab], r[ba][:, ::-1]])
         return {(int(a), int(b)) for a, b in pairs}
 
-    def update(self) -> None:
+    def update(self, mode: str | None = None) -> None:
+        """After a control step taken in ``mode``."""
         new = self._pairs() - self._start
         if new:
             self.steps += 1
+            if mode is not None:
+                self.by_mode[mode] = self.by_mode.get(mode, 0) + 1
             self.objects |= {self._names[b] for _, b in new}
 
     def to_dict(self) -> dict:
-        return {"steps": int(self.steps), "objects": sorted(self.objects)}
+        return {"steps": int(self.steps), "objects": sorted(self.objects), "steps_by_mode": dict(self.by_mode)}
 
 
 def with_geometry(obs: dict, sim: LiberoSim, target_name: str, basket_name: str) -> dict:
@@ -222,8 +227,9 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
             elif config.record_video:  # a frame for the video only: not counted as a policy render
                 frames.append(sim.render(sim.config.agentview_camera))
                 video_renders += 1
+            mode = getattr(ctrl, "mode", "full")  # the mode this step acts in
             sim.step(ctrl.act(obs))
-            contacts.update()
+            contacts.update(str(getattr(mode, "value", mode)))
             obs = observed(sim.observe())
             success = sim.success()
         record.contacts = contacts.to_dict()

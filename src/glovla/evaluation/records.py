@@ -56,7 +56,8 @@ class EpisodeRecord:
 
     Collisions (every method): ``contacts`` = ``{"steps": control steps in which the robot or the
     target touched another object (not the basket) in a way it did not at t = 0, "objects": the
-    objects touched}``; ``None`` in records from before it was measured.
+    objects touched, "steps_by_mode": those steps per controller mode}``; ``None`` in records from
+    before it was measured.
 
     Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
     the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after

@@ -5,13 +5,14 @@
 #   bash docs/results/localization/learned/run.sh OUT [STAGES]
 #
 # STAGES (default: all): train error eval
-# Cost on 2 cores (estimate, cores shared with nothing else): frames ~25 min (400 expert episodes,
-# 2400 frames at 128 px), training ~15 min (1500 steps, width 16, 1 thread), the error table
-# ~10 min (10 tasks x 10 held-out init states x clean + 30 easy scenes, one frame each),
-# the evaluations ~45 min, GloVLA only: clean 10 tasks x init states 40-49 (held out of the
-# localizer's frames; privileged GloVLA ran them as Table I's run 4) and the 30 easy scenes x
-# 10 tasks x init states 0-1 (the scenes were never rendered for training; the committed
-# privileged challenge records hold the same episodes).
+# Cost on 2 cores, measured 2026-12-17 with the cores shared by 2-3 other jobs: frames 47 min
+# (400 expert episodes, 1909 frames at 128 px, 2 workers), training ~20 min (1500 steps, width 16,
+# 1 thread). Estimates: the error tables ~3 min (10 tasks x the held-out init states 40-49, one
+# frame each; also for `depth`); the evaluations ~45 min, GloVLA only: clean 10 tasks x init
+# states 40-49 (held out of the localizer's frames; privileged GloVLA ran them as Table I's run 4)
+# and the 30 easy scenes x 10 tasks x init state 0 (the scenes were never rendered for training;
+# the committed privileged challenge records hold the same episodes; the records' handoffs carry
+# the localization error).
 set -euo pipefail
 OUT=${1:?usage: run.sh OUT [STAGES]}
 shift || true
@@ -24,7 +25,7 @@ for stage in $STAGES; do
   case $stage in
     train) $G localizer train --out "$OUT/libero_object" --workers 2 ;;
     error)
-      $G localizer error --localizer "learned:$OUT/libero_object" --inits 40-49 --scenes clean easy \
+      $G localizer error --localizer "learned:$OUT/libero_object" --inits 40-49 \
         --out "$OUT/error_heldout.jsonl" > "$OUT/error_heldout.md"
       $G localizer error --localizer depth --inits 40-49 --scenes clean \
         --out "$OUT/error_depth_clean.jsonl" > "$OUT/error_depth_clean.md" ;;
@@ -34,7 +35,7 @@ for stage in $STAGES; do
         --workers 2 --out "$OUT/eval/clean" || rc=$?
       [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
       $G eval --method glovla --policy "ckpt:$P" --localizer "learned:$OUT/libero_object" --suite libero_challenge \
-        --scenes easy --runs 2 --episodes 1 --workers 2 --out "$OUT/eval/challenge" || rc=$?
+        --scenes easy --runs 1 --episodes 1 --workers 2 --out "$OUT/eval/challenge" || rc=$?
       [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc ;;
     *) echo "unknown stage $stage" >&2; exit 2 ;;
   esac

@@ -1,0 +1,32 @@
+"""Straight law vs clearance planner: success and contacts per planner, from the records.
+
+    PYTHONPATH=src python docs/results/planner/summary.py OUT      # OUT of run.sh
+
+Prints a Markdown table: episodes, successes, contact steps per episode, episodes with any
+contact, and which objects were touched (the scene's added obstacle carries a LIBERO-Challenge
+name such as ``black_book_100``; the rest are the clean layout's neighbours).
+"""
+
+import sys
+from pathlib import Path
+
+from glovla.evaluation.tables import load_records
+
+
+def main(out: str) -> None:
+    rows = ["| transport | episodes | success | contact steps / ep | episodes with a contact | objects touched |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for planner in ("straight", "clearance"):
+        d = Path(out) / planner
+        if not (d / "records.jsonl").is_file():
+            continue
+        rs = [r for r in load_records([d]) if not r.get("error")]
+        steps = [r["contacts"]["steps"] for r in rs if r.get("contacts")]
+        objects = sorted({o for r in rs if r.get("contacts") for o in r["contacts"]["objects"]})
+        rows.append(f"| {planner} | {len(rs)} | {sum(r['success'] for r in rs)} | "
+                    f"{sum(steps) / max(1, len(steps)):.2f} | {sum(s > 0 for s in steps)} | {', '.join(objects)} |")
+    print("\n".join(rows))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
