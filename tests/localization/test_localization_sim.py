@@ -88,3 +88,22 @@ def test_learned_localizer_frames_label_what_the_camera_sees(sim):
         assert np.hypot(cols.mean() + 0.5 - uv[c, 0], rows.mean() + 0.5 - uv[c, 1]) < 6.0, classes[c]
     np.testing.assert_array_equal(fr.opencv_frame(sim, "agentview", 128),
                                   sim.render_depth_segmentation("agentview", 128)["rgb"])
+
+
+@pytest.mark.parametrize("task,init", [("butter", 44), ("ketchup", 47), ("milk", 41)])
+def test_the_shipped_learned_localizer_finds_both_centers_on_held_out_init_states(sim, task, init):
+    obs = sim.reset(task, init)  # init states 40-49 were never rendered for its training
+    loc = make_localizer("learned")
+    loc.reset(sim, 0)
+    est = loc.localize(obs, sim)
+    assert loc.period == 8 and 0.5 < est.confidence <= 1.0
+    assert np.linalg.norm(est.object_center - obs[K.OBJECT_CENTER]) < 0.015  # measured 0.2-0.6 cm
+    assert np.linalg.norm(est.basket_center - obs[K.BASKET_CENTER]) < 0.015
+
+
+def test_a_learned_localizer_episode_records_its_error(sim):
+    policies = make_policies("glovla", "oracle", sim, seed=0)
+    rec = run_episode(sim, "ketchup", 40, policies, EpisodeConfig(localizer="learned"), seed=0)
+    assert rec["localizer"] == "learned" and rec["error"] is None
+    app = rec["handoffs"][0]
+    assert app["mode"] == "app" and app["localization_error"] < 0.02
