@@ -202,9 +202,14 @@ def predict(model, cfg: dict, images: np.ndarray):
     ``confidence`` (B, C), numpy."""
     torch = require("torch")
     x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
-    with torch.no_grad():
-        logits, heights = model(x)
-        uv, z, conf = decode(logits, heights, int(cfg["size"]), float(cfg["z_mean"]), float(cfg["z_std"]))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # one frame: a second thread costs more than it gives (11 vs 49 ms, loaded cores)
+    try:
+        with torch.no_grad():
+            logits, heights = model(x)
+            uv, z, conf = decode(logits, heights, int(cfg["size"]), float(cfg["z_mean"]), float(cfg["z_std"]))
+    finally:
+        torch.set_num_threads(threads)
     return uv.numpy().astype(np.float64), z.numpy().astype(np.float64), conf.numpy().astype(np.float64)
 
 
