@@ -1,0 +1,42 @@
+"""Learned-localizer GloVLA vs privileged GloVLA on the same episodes (the committed Table I records,
+run 4 = init states 40-49).
+
+    PYTHONPATH=src python docs/results/localization/learned/compare.py OUT/eval/clean/records.jsonl
+"""
+
+import collections
+import gzip
+import json
+import sys
+
+import numpy as np
+
+PRIVILEGED = "docs/results/libero_challenge/records/robust/clean.jsonl.gz"
+
+
+def main(path: str) -> None:
+    new = [json.loads(line) for line in open(path)]
+    priv = {}
+    for r in (json.loads(line) for line in gzip.open(PRIVILEGED)):
+        if r["method"] == "glovla" and r["init_index"] >= 40:
+            priv[(r["task"], r["init_index"])] = r  # the last record of an episode is the current one
+    by = collections.defaultdict(list)
+    for r in new:
+        by[r["task"]].append(r)
+    print("| task | episodes | learned | privileged (same episodes) | approach error median cm | grasp by budget |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    n_all = s_all = p_all = 0
+    for task in sorted(by):
+        rs = by[task]
+        s = sum(r["success"] for r in rs)
+        p = sum(bool(priv.get((task, r["init_index"]), {}).get("success")) for r in rs)
+        err = [h["localization_error"] * 100 for r in rs for h in r["handoffs"]
+               if h["mode"] == "app" and "localization_error" in h]
+        budget = sum(any(x["mode"] == "grasp" and x["guard"] == "budget" for x in r["exits"]) for r in rs)
+        print(f"| {task} | {len(rs)} | {s} | {p} | {np.median(err):.2f} | {budget} |")
+        n_all, s_all, p_all = n_all + len(rs), s_all + s, p_all + p
+    print(f"| all | {n_all} | {s_all} ({100 * s_all / n_all:.1f} %) | {p_all} ({100 * p_all / n_all:.1f} %) | | |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
