@@ -191,3 +191,21 @@ def test_the_heatmap_loss_is_lowest_for_a_heatmap_peaked_at_the_target():
     flat = heatmap_ce(torch.zeros(1, 1, 32, 32), uv, 128)
     assert heatmap_ce(right, uv, 128) < flat < heatmap_ce(wrong, uv, 128)
     assert flat.item() == pytest.approx(math.log(1024), rel=1e-6)  # uniform: log of the cell count
+
+
+def test_the_depth_check_keeps_a_center_near_the_surface_and_moves_one_far_behind_it():
+    from glovla.localization.learned import BEHIND_SURFACE_M, depth_checked
+
+    k, c2w = _camera()
+    obj = np.array([0.2, 0.05, 0.25])  # a carried object, well above the floor
+    uv = project(obj[None], k, c2w)[0]
+    z_obj = float((np.linalg.inv(c2w) @ np.r_[obj, 1.0])[2])
+    depth = np.full((128, 128), z_obj)  # its visible surface at its own depth
+    np.testing.assert_allclose(depth_checked(obj, uv, depth, k, c2w), obj)  # believed
+    wrong = lift(uv, np.array(0.08), k, c2w)  # the same pixel lifted at a floor-level height
+    fixed = depth_checked(wrong, uv, depth, k, c2w)
+    assert np.linalg.norm(wrong - obj) > 0.1
+    assert np.linalg.norm(fixed - obj) == pytest.approx(BEHIND_SURFACE_M, rel=0.3)  # on the ray, just behind
+    np.testing.assert_allclose(project(fixed[None], k, c2w)[0], uv, atol=1e-9)  # the same pixel
+    far = np.full((128, 128), 10.0)  # background behind the pixel: the lifted center stands
+    np.testing.assert_allclose(depth_checked(wrong, uv, far, k, c2w), wrong)

@@ -21,6 +21,14 @@ camera (LIBERO-Challenge's visual shift, LIBERO-Plus's camera axis) changes the 
 the geometry. The confidence is the softmax mass within one heatmap cell of its peak (lower of
 the two centers).
 
+**Depth check** (from the second shipped version on): the heatmap says *which* pixel, the height
+head *how high*; the height head does not follow an object into the hand (a carried object at
+z = 0.27 m was estimated at 0.08-0.10 m, the point on the ray then lies 27-48 cm beyond it). The
+depth map at that pixel (median of its 3 x 3 neighbourhood) gives the visible surface along the
+same ray; if the height-lifted point lies more than :data:`DEPTH_GAP_M` behind that surface - no
+object here is that deep - the height is wrong, and the center is taken on the ray
+:data:`BEHIND_SURFACE_M` behind the surface instead. One more render (the depth) per estimate.
+
 **When it localizes**: every 8 control steps (one policy chunk), like the ``depth`` localizer,
 and for the same reason: the grasp guard ("object lifted", Eq. 11) and the transport's drop check
 read the object's center, so the estimate must follow the object into the hand. Its training
@@ -51,6 +59,11 @@ FORMAT = "glovla-localizer"
 FORMAT_VERSION = 1
 WEIGHTS = "model.safetensors"
 CONFIG = "config.json"
+#: a height-lifted center this far (m, along the optical axis) behind the visible surface at its pixel
+#: is not believed (no LIBERO-Object product is that deep): the center is put behind the surface
+DEPTH_GAP_M = 0.08
+#: how far behind the visible surface that center is put, m (about half a product's depth)
+BEHIND_SURFACE_M = 0.02
 #: the shipped localizer, trained on clean LIBERO-Object frames (``learned`` without a path)
 SHIPPED = Path(__file__).resolve().parents[1] / "assets" / "localizer" / "libero_object"
 
@@ -95,6 +108,24 @@ def _lift_torch(uv, z, k, cam_to_world):
     o = cam_to_world[:, None, :3, 3]
     s = (z - o[..., 2]) / d[..., 2]
     return o + s[..., None] * d
+
+
+def depth_checked(center: np.ndarray, uv: np.ndarray, depth: np.ndarray, k: np.ndarray,
+                  cam_to_world: np.ndarray) -> np.ndarray:
+    """``center`` (3,) m, lifted at pixel ``uv`` (2,), checked against the z-depth map (S, S) m
+    (OpenCV orientation) at that pixel: if it lies more than :data:`DEPTH_GAP_M` behind the visible
+    surface, the point :data:`BEHIND_SURFACE_M` behind the surface on the same ray instead."""
+    h, w = depth.shape
+    j = int(np.clip(np.floor(uv[0]), 0, w - 1))
+    i = int(np.clip(np.floor(uv[1]), 0, h - 1))
+    surface = float(np.median(depth[max(0, i - 1):i + 2, max(0, j - 1):j + 2]))
+    world_to_cam = np.linalg.inv(cam_to_world)
+    z_cam = float((world_to_cam[:3, :3] @ center + world_to_cam[:3, 3])[2])
+    if not np.isfinite(z_cam) or z_cam - surface <= DEPTH_GAP_M:
+        return center
+    ray = np.linalg.inv(k) @ np.array([uv[0], uv[1], 1.0])  # camera frame, z = 1
+    p_cam = ray * (surface + BEHIND_SURFACE_M)
+    return cam_to_world[:3, :3] @ p_cam + cam_to_world[:3, 3]
 
 
 # ------------------------------------------------------------------------------------ the model
@@ -249,6 +280,8 @@ class LearnedLocalizer:
         uv, z, conf = predict(self.model, self.cfg, opencv_frame(sim, camera, size)[None])
         k, cam_to_world = sim.camera_calibration(camera, size)
         centers = lift(uv[0, idx], z[0, idx], k, cam_to_world)
+        depth = sim.render_depth(camera, size)
+        centers = np.stack([depth_checked(c, p, depth, k, cam_to_world) for c, p in zip(centers, uv[0, idx])])
         return centers, conf[0, idx], uv[0, idx]
 
     def localize(self, obs: dict, sim) -> Estimate:

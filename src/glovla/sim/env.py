@@ -526,14 +526,11 @@ class LiberoSim:
         size = int(size or self.config.image_size)
         inner = self.raw_env.env
         msim = inner.sim
-        self.renderer.ctx.gl_ctx.make_current()
-        rgb, depth = msim.render(size, size, camera_name=camera, depth=True)
+        rgb, depth_m = self._rgb_depth(camera, size)
         seg = msim.render(size, size, camera_name=camera, segmentation=True)
-        self.renders += 2
+        self.renders += 1
         model = msim.model._model
-        extent = float(model.stat.extent)
-        near, far = model.vis.map.znear * extent, model.vis.map.zfar * extent
-        depth_m = near / (1.0 - np.asarray(depth, dtype=np.float64) * (1.0 - near / far))
+        depth_m = depth_m[::-1]  # back to MuJoCo's bottom-up rows; flipped once below with the rest
         import mujoco
 
         objtype, objid = seg[..., 0], seg[..., 1]
@@ -544,6 +541,23 @@ class LiberoSim:
         k, cam_to_world = self.camera_calibration(camera, size)
         return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m[::-1].copy(), "body": body[::-1].copy(),
                 "K": k, "cam_to_world": cam_to_world}
+
+    def _rgb_depth(self, camera: str, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """One robosuite render: RGB (S, S, 3) uint8 rows bottom-up, z-depth (S, S) m rows top-down."""
+        msim = self.raw_env.env.sim
+        self.renderer.ctx.gl_ctx.make_current()
+        rgb, depth = msim.render(size, size, camera_name=camera, depth=True)
+        self.renders += 1
+        model = msim.model._model
+        extent = float(model.stat.extent)
+        near, far = model.vis.map.znear * extent, model.vis.map.zfar * extent
+        depth_m = near / (1.0 - np.asarray(depth, dtype=np.float64) * (1.0 - near / far))
+        return rgb, depth_m[::-1].copy()
+
+    def render_depth(self, camera: str, size: int | None = None) -> np.ndarray:
+        """The camera's z-depth (S, S) m along its optical axis, OpenCV orientation (rows top-down,
+        as :meth:`camera_calibration` describes). One render."""
+        return self._rgb_depth(camera, int(size or self.config.image_size))[1]
 
     def camera_calibration(self, camera: str, size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(K (3, 3), cam_to_world (4, 4))`` of ``camera`` for S x S frames, OpenCV's convention
