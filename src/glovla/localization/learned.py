@@ -21,8 +21,8 @@ camera (LIBERO-Challenge's visual shift, LIBERO-Plus's camera axis) changes the 
 the geometry. The confidence is the softmax mass within one heatmap cell of its peak (lower of
 the two centers).
 
-**Depth check** (from the second shipped version on): the heatmap says *which* pixel, the height
-head *how high*; the height head does not follow an object into the hand (a carried object at
+**Depth check** (the target's center only; from the second shipped version on): the heatmap says
+*which* pixel, the height head *how high*; the height head does not follow an object into the hand (a carried object at
 z = 0.27 m was estimated at 0.08-0.10 m, the point on the ray then lies 27-48 cm beyond it). The
 depth map at that pixel (median of its 3 x 3 neighbourhood) gives the visible surface along the
 same ray; if the height-lifted point lies more than :data:`DEPTH_GAP_M` behind that surface - no
@@ -280,8 +280,9 @@ class LearnedLocalizer:
         uv, z, conf = predict(self.model, self.cfg, opencv_frame(sim, camera, size)[None])
         k, cam_to_world = sim.camera_calibration(camera, size)
         centers = lift(uv[0, idx], z[0, idx], k, cam_to_world)
-        depth = sim.render_depth(camera, size)
-        centers = np.stack([depth_checked(c, p, depth, k, cam_to_world) for c, p in zip(centers, uv[0, idx])])
+        # the target only: it is the one that can be carried; the basket never leaves the floor, and
+        # the arm carrying the object over it hides it from the camera (its pixel's depth is the arm's)
+        centers[0] = depth_checked(centers[0], uv[0, idx[0]], sim.render_depth(camera, size), k, cam_to_world)
         return centers, conf[0, idx], uv[0, idx]
 
     def localize(self, obs: dict, sim) -> Estimate:
