@@ -21,7 +21,7 @@ camera (LIBERO-Challenge's visual shift, LIBERO-Plus's camera axis) changes the 
 the geometry. The confidence is the softmax mass within one heatmap cell of its peak (lower of
 the two centers).
 
-**Depth check** (the target's center only; from the second shipped version on): the heatmap says
+**Depth check** (the target's center only): the heatmap says
 *which* pixel, the height head *how high*; the height head does not follow an object into the hand (a carried object at
 z = 0.27 m was estimated at 0.08-0.10 m, the point on the ray then lies 27-48 cm beyond it). The
 depth map at that pixel (median of its 3 x 3 neighbourhood) gives the visible surface along the
