@@ -93,6 +93,14 @@ def _inside(p, lo, hi) -> bool:
     return bool(np.all(p >= lo) and np.all(p <= hi))
 
 
+def _kept_boxes(start, goal, obstacles, config: PlannerConfig, below: float | None, radius: float | None):
+    """The inflated obstacle boxes a path from ``start`` to ``goal`` must miss (those around either end left out)."""
+    below = config.below if below is None else float(below)
+    radius = config.radius if radius is None else float(radius)
+    boxes = [inflate(lo, hi, radius, below, config.margin) for lo, hi in obstacles]
+    return [(lo, hi) for lo, hi in boxes if not _inside(goal, lo, hi) and not _inside(start, lo, hi)]
+
+
 def clearance_path(start, goal, obstacles, config: PlannerConfig = PlannerConfig(),
                    below: float | None = None, radius: float | None = None) -> list[np.ndarray]:
     """Waypoints from ``start`` to ``goal`` (both (3,) m), ``goal`` last (see the module docstring).
@@ -101,10 +109,7 @@ def clearance_path(start, goal, obstacles, config: PlannerConfig = PlannerConfig
     column (e.g. with a carried object).
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
-    below = config.below if below is None else float(below)
-    radius = config.radius if radius is None else float(radius)
-    boxes = [inflate(lo, hi, radius, below, config.margin) for lo, hi in obstacles]
-    boxes = [(lo, hi) for lo, hi in boxes if not _inside(goal, lo, hi) and not _inside(start, lo, hi)]
+    boxes = _kept_boxes(start, goal, obstacles, config, below, radius)
     hit = [(lo, hi) for lo, hi in boxes if segment_hits_box(start, goal, lo, hi)]
     if not hit:
         return [goal]
@@ -125,11 +130,7 @@ def path_is_free(start, path, obstacles, config: PlannerConfig = PlannerConfig()
     """True iff every leg of ``start`` -> ``path`` misses every inflated obstacle that
     :func:`clearance_path` keeps."""
     start = np.asarray(start, float)
-    goal = np.asarray(path[-1], float)
-    below = config.below if below is None else float(below)
-    radius = config.radius if radius is None else float(radius)
-    boxes = [inflate(lo, hi, radius, below, config.margin) for lo, hi in obstacles]
-    boxes = [(lo, hi) for lo, hi in boxes if not _inside(goal, lo, hi) and not _inside(start, lo, hi)]
+    boxes = _kept_boxes(start, np.asarray(path[-1], float), obstacles, config, below, radius)
     prev = start
     for p in path:
         if any(segment_hits_box(prev, p, lo, hi) for lo, hi in boxes):

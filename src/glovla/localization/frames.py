@@ -130,7 +130,7 @@ def labels(sim, classes: list[str], camera: str, size: int) -> dict:
     """One frame's labels in the current state: ``center`` (C, 3), ``visible`` (C,), ``K``, ``cam_to_world``."""
     env = sim.raw_env.env
     boxes = sim.body_boxes()
-    seg = sim.render_depth_segmentation(camera, size)["body"]
+    seg = sim.render_bodies(camera, size)
     center = np.zeros((len(classes), 3))
     visible = np.zeros(len(classes), dtype=bool)
     count: dict[str, int] = {}

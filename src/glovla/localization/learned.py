@@ -234,7 +234,7 @@ def predict(model, cfg: dict, images: np.ndarray):
     torch = require("torch")
     x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
     threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # one frame: a second thread costs more than it gives (11 vs 49 ms, loaded cores)
+    torch.set_num_threads(1)  # one small frame: a second thread costs more in hand-over than it gives
     try:
         with torch.no_grad():
             logits, heights = model(x)

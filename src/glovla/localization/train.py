@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from glovla.errors import InvalidValueError
 from glovla.extras import require
 from glovla.io import atomic_path, write_json_atomic
 from glovla.localization import frames as fr
@@ -127,7 +128,6 @@ def _save_state(out: Path, model, opt, step: int, losses: list) -> None:
 def _load_state(out: Path, model, opt) -> tuple[int, list]:
     if not (out / STATE_JSON).is_file() or not (out / STATE).is_file():
         return 0, []
-    torch = require("torch")
     st = require("safetensors.torch")
     info = json.loads((out / STATE_JSON).read_text())
     tensors = st.load_file(str(out / STATE))
@@ -138,7 +138,6 @@ def _load_state(out: Path, model, opt) -> tuple[int, list]:
             opt.state[p] = {"step": tensors[f"adam.{i}.step"].reshape(()).clone(),
                             "exp_avg": tensors[f"adam.{i}.exp_avg"].clone(),
                             "exp_avg_sq": tensors[f"adam.{i}.exp_avg_sq"].clone()}
-    del torch
     return saved_step, list(info.get("losses", []))
 
 
@@ -149,7 +148,7 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
     ``stop_at`` ends the run after that step (as a kill would, for tests). Returns the summary.
     """
     torch = require("torch")
-    from glovla.localization.learned import build_model, decode, save_checkpoint
+    from glovla.localization.learned import _lift_torch, build_model, decode, save_checkpoint
     from glovla.policies.vla.augment import augment, to_tensor_images
 
     cfg = cfg or LocalizerTrainConfig()
@@ -220,8 +219,6 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
             sl = slice(i, min(n, i + 64))
             lo, he = model(to_tensor_images(images[sl]))
             uv, z, _ = decode(lo, he, size, z_mean, z_std)
-            from glovla.localization.learned import _lift_torch
-
             p = _lift_torch(uv, z, k_t[sl], c2w_t[sl])
             e = (p - ctr_t[sl]).norm(dim=-1)[vis_t[sl]]
             errs.append(e.numpy())
@@ -253,7 +250,7 @@ def run(out_dir, tasks, frame_config: fr.FrameConfig, train_config: LocalizerTra
     if meta_path.is_file():
         old = json.loads(meta_path.read_text())
         if old != meta:
-            raise fr_error(f"{shard_dir} holds frames made with other settings ({old}); use another --out")
+            raise InvalidValueError(f"{shard_dir} holds frames made with other settings ({old}); use another --out")
     else:
         write_json_atomic(meta_path, meta)
     jobs = [{"path": str(fr.shard_path(shard_dir, t.short_name, look)), "task": t.short_name, "look": look,
@@ -275,8 +272,3 @@ def run(out_dir, tasks, frame_config: fr.FrameConfig, train_config: LocalizerTra
     return train_localizer(data, out, train_config, frame_meta={**meta["config"], "tasks": meta["tasks"]},
                            progress=progress)
 
-
-def fr_error(msg: str):
-    from glovla.errors import InvalidValueError
-
-    return InvalidValueError(msg)

@@ -524,23 +524,27 @@ class LiberoSim:
         counted in :attr:`renders`.
         """
         size = int(size or self.config.image_size)
-        inner = self.raw_env.env
-        msim = inner.sim
         rgb, depth_m = self._rgb_depth(camera, size)
+        k, cam_to_world = self.camera_calibration(camera, size)
+        return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m, "body": self.render_bodies(camera, size),
+                "K": k, "cam_to_world": cam_to_world}
+
+    def render_bodies(self, camera: str, size: int | None = None) -> np.ndarray:
+        """The top-level body (``model.body_rootid``) each pixel of ``camera`` shows, (S, S) int, -1
+        for none; OpenCV orientation (rows top-down). One render, counted in :attr:`renders`."""
+        import mujoco
+
+        size = int(size or self.config.image_size)
+        msim = self.raw_env.env.sim
+        self.renderer.ctx.gl_ctx.make_current()
         seg = msim.render(size, size, camera_name=camera, segmentation=True)
         self.renders += 1
         model = msim.model._model
-        depth_m = depth_m[::-1]  # back to MuJoCo's bottom-up rows; flipped once below with the rest
-        import mujoco
-
         objtype, objid = seg[..., 0], seg[..., 1]
         is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
         body = np.full(objid.shape, -1, dtype=np.int64)
-        gid = objid[is_geom].astype(np.int64)
-        body[is_geom] = model.body_rootid[model.geom_bodyid[gid]]
-        k, cam_to_world = self.camera_calibration(camera, size)
-        return {"rgb": np.ascontiguousarray(rgb[::-1]), "depth": depth_m[::-1].copy(), "body": body[::-1].copy(),
-                "K": k, "cam_to_world": cam_to_world}
+        body[is_geom] = model.body_rootid[model.geom_bodyid[objid[is_geom].astype(np.int64)]]
+        return body[::-1].copy()
 
     def _rgb_depth(self, camera: str, size: int) -> tuple[np.ndarray, np.ndarray]:
         """One robosuite render: RGB (S, S, 3) uint8 rows bottom-up, z-depth (S, S) m rows top-down."""

@@ -2,6 +2,8 @@
 run 4 = init states 40-49).
 
     PYTHONPATH=src python docs/results/localization/learned/compare.py OUT/eval/clean/records.jsonl
+    PYTHONPATH=src python docs/results/localization/learned/compare.py \
+        docs/results/localization/learned/records/clean_learned_depthcheck.jsonl.gz
 """
 
 import collections
@@ -14,8 +16,16 @@ import numpy as np
 PRIVILEGED = "docs/results/libero_challenge/records/robust/clean.jsonl.gz"
 
 
+def _errors(records, mode: str) -> list[float]:
+    """Localization errors (cm) at the handoffs of ``mode`` (app: the target, trans: the basket)."""
+    return [h["localization_error"] * 100 for r in records for h in r["handoffs"]
+            if h["mode"] == mode and "localization_error" in h]
+
+
 def main(path: str) -> None:
-    new = [json.loads(line) for line in open(path)]
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as f:
+        new = [json.loads(line) for line in f]
     priv = {}
     for r in (json.loads(line) for line in gzip.open(PRIVILEGED)):
         if r["method"] == "glovla" and r["init_index"] >= 40:
@@ -23,19 +33,25 @@ def main(path: str) -> None:
     by = collections.defaultdict(list)
     for r in new:
         by[r["task"]].append(r)
-    print("| task | episodes | learned | privileged (same episodes) | approach error median cm | grasp by budget |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    print("| task | episodes | learned | privileged (same episodes) | approach error median cm "
+          "| basket error median cm | grasp by budget |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     n_all = s_all = p_all = 0
     for task in sorted(by):
         rs = by[task]
         s = sum(r["success"] for r in rs)
         p = sum(bool(priv.get((task, r["init_index"]), {}).get("success")) for r in rs)
-        err = [h["localization_error"] * 100 for r in rs for h in r["handoffs"]
-               if h["mode"] == "app" and "localization_error" in h]
+        err = _errors(rs, "app")
+        basket = _errors(rs, "trans")
         budget = sum(any(x["mode"] == "grasp" and x["guard"] == "budget" for x in r["exits"]) for r in rs)
-        print(f"| {task} | {len(rs)} | {s} | {p} | {np.median(err):.2f} | {budget} |")
+        print(f"| {task} | {len(rs)} | {s} | {p} | {np.median(err):.2f} | {np.median(basket):.2f} | {budget} |")
         n_all, s_all, p_all = n_all + len(rs), s_all + s, p_all + p
-    print(f"| all | {n_all} | {s_all} ({100 * s_all / n_all:.1f} %) | {p_all} ({100 * p_all / n_all:.1f} %) | | |")
+    print(f"| all | {n_all} | {s_all} ({100 * s_all / n_all:.1f} %) | {p_all} ({100 * p_all / n_all:.1f} %) | | | |")
+    app, trans = _errors(new, "app"), _errors(new, "trans")
+    print(f"\napproach error median {np.median(app):.2f} cm (p95 {np.percentile(app, 95):.2f}), basket at the "
+          f"transport handoff {np.median(trans):.2f} cm (p95 {np.percentile(trans, 95):.2f}); "
+          f"{np.mean([r['policy_queries'] for r in new]):.1f} policy queries / episode; "
+          f"{sum(bool(r['error']) for r in new)} errors")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,13 @@
 """Ad hoc trace: the learned localizer's object estimate against the truth at each of its estimates
 (every 8 steps) in one GloVLA episode (oracle local policies, ketchup, init state 40).
 
-    MUJOCO_GL=egl PYTHONPATH=src python docs/results/localization/learned/lift_trace.py
+    MUJOCO_GL=egl PYTHONPATH=src python docs/results/localization/learned/lift_trace.py [--no-depth-check]
+
+``--no-depth-check``: the height head alone (the localizer as first evaluated, before
+``learned.depth_checked``).
 """
+
+import sys
 
 import numpy as np
 
@@ -16,6 +21,8 @@ from glovla.sim import SimConfig
 def main() -> None:
     sim = simulator(SimConfig(image_size=64))
     localize = learned.LearnedLocalizer.localize
+    if "--no-depth-check" in sys.argv:
+        learned.depth_checked = lambda center, *rest: center
 
     def traced(self, obs, sim_):
         est = localize(self, obs, sim_)
