@@ -28,9 +28,11 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("glovla.sim",),
     # 4 scene suites, and the map from scene ids to builders
     ("glovla.challenge", "glovla.liberoplus", "glovla.scenes", "glovla.localization", "glovla.randomization"),
-    # 5 agents and data: the demo/clip file schema, the expert, clips, learned policies, remote clients
+    # 5 agents and data: the demo/clip file schema (and other projects' formats), the expert, clips, learned
+    # policies, remote clients
     ("glovla.datafile", "glovla.expert", "glovla.extraction.dataset", "glovla.policies.vla",
-     "glovla.policies.clients", "glovla.policies.oracle", "glovla.localization.frames", "glovla.localization.train"),
+     "glovla.policies.clients", "glovla.policies.oracle", "glovla.localization.frames", "glovla.localization.train",
+     "glovla.formats"),
     # 6 making policies from specs, serving them
     ("glovla.policies.factory", "glovla.policies.server"),
     # 7 evaluation: one episode, the protocol, corruptions, videos

@@ -8,7 +8,7 @@ from glovla.errors import MissingExtraError
 
 _EXTRAS = {"torch": "torch", "safetensors": "torch", "websockets": "serve", "msgpack": "serve", "zmq": "gr00t",
            "lerobot": "lerobot", "ray": "ray", "gymnasium": "gym",
-           "imageio_ffmpeg": "video"}
+           "imageio_ffmpeg": "video", "pyarrow": "lerobot-data"}
 
 
 def require(module: str):

@@ -579,6 +579,7 @@ def test_lerobot_policy_names_a_directory_that_is_not_a_checkpoint(tmp_path):
         LeRobotPolicy(tmp_path)
 
 
+@pytest.mark.lerobot
 def test_lerobot_policy_runs_a_saved_act_checkpoint(tmp_path):
     pytest.importorskip("lerobot")
     torch = pytest.importorskip("torch")

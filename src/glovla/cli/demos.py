@@ -60,12 +60,40 @@ def cmd_demos_replay(args) -> int:
     return 0 if rep["all_ok"] else 1
 
 
+def cmd_demos_export(args) -> int:
+    from glovla.formats.lerobot import ExportConfig, export_lerobot
+
+    cfg = config_from_args(ExportConfig, args, only=("fps", "codec", "crf"))
+    s = export_lerobot(args.files, args.out, config=cfg, progress=not args.json)
+    if args.json:
+        print_json(s)
+    else:
+        print(f"wrote a LeRobot v3.0 dataset of {s['episodes']} {s['kind']} ({s['frames']} frames, {len(s['tasks'])} "
+              f"tasks, {s['image_size']} px) to {s['out']}")
+    return 0
+
+
+def cmd_demos_import(args) -> int:
+    from glovla.formats.lerobot import import_lerobot
+
+    s = import_lerobot(args.dataset, args.out, progress=not args.json)
+    if args.json:
+        print_json(s)
+    else:
+        print(f"imported {s['episodes']} episodes ({s['frames']} frames) as {s['kind']}:")
+        for p in s["outputs"]:
+            print(f"  {p}")
+    return 0
+
+
 def cmd_extract(args) -> int:
     from glovla.extraction.dataset import extract
     from glovla.extraction.rules import ExtractionConfig
+    from glovla.formats.lerobot import hdf5_inputs
 
     cfg = config_from_args(ExtractionConfig, args, only=("r_o", "r_b"))
-    m = extract(args.demos, args.out, config=cfg, progress=not args.json)
+    demos = hdf5_inputs(args.demos, Path(args.out) / "lerobot_import", kind="demos", progress=not args.json)
+    m = extract(demos, args.out, config=cfg, progress=not args.json)
     if args.json:
         print_json({k: v for k, v in m.items() if k != "demos"})
         return 0
@@ -119,8 +147,28 @@ def register(sub) -> None:
     r.add_argument("--json", action="store_true")
     r.set_defaults(fn=cmd_demos_replay)
 
+    from glovla.formats.lerobot import ExportConfig
+
+    ex = dm.add_parser("export", help="write demo or clip files as a LeRobot dataset (v3.0)")
+    ex.add_argument("files", nargs="+", help="HDF5 demo files, or clip files (not both)")
+    ex.add_argument("--format", choices=["lerobot"], default="lerobot")
+    ex.add_argument("--out", required=True, help="a new directory (LeRobotDataset(repo_id, root=OUT) loads it)")
+    add_config_flags(ex, ExportConfig, only=("fps", "codec", "crf"),
+                     help={"codec": "ffmpeg video encoder (libsvtav1 = AV1, LeRobot's default; libx264)",
+                           "crf": "video quality: lower keeps the frames closer (LeRobot: 30)"})
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(fn=cmd_demos_export, outputs={"out": "dir"})
+    im = dm.add_parser("import", help="write a LeRobot dataset (v3.0) as HDF5 demo or clip files")
+    im.add_argument("dataset", help="the dataset directory (meta/info.json inside)")
+    im.add_argument("--format", choices=["lerobot"], default="lerobot")
+    im.add_argument("--out", required=True)
+    im.add_argument("--json", action="store_true")
+    im.set_defaults(fn=cmd_demos_import, outputs={"out": "dir"})
+
     x = sub.add_parser("extract", help="cut grasp and place clips out of full demos (Sec. III-B)")
-    x.add_argument("--demos", nargs="+", required=True, help="LIBERO-layout HDF5 demo files")
+    x.add_argument("--demos", nargs="+", required=True,
+                   help="LIBERO-layout HDF5 demo files or LeRobot dataset directories (imported into "
+                        "OUT/lerobot_import first)")
     x.add_argument("--out", required=True)
     add_config_flags(x, ExtractionConfig, only=("r_o", "r_b"))
     x.add_argument("--json", action="store_true")

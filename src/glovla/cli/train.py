@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from glovla.cli.flags import add_config_flags, config_from_args, index_set, print_json
 
 #: TrainConfig fields that are flags of ``glovla train`` (the rest are the recipe's own)
@@ -10,12 +12,14 @@ TRAIN_FLAGS = ("steps", "seed", "batch_size", "lr", "ckpt_every", "threads", "st
 
 
 def cmd_train(args) -> int:
+    from glovla.formats.lerobot import hdf5_inputs
     from glovla.policies.vla.config import TrainConfig, get_preset
     from glovla.policies.vla.train import train
 
     recipe = get_preset(args.augment).with_overrides(args.augment_set)
     cfg = config_from_args(TrainConfig, args, only=TRAIN_FLAGS, augment=recipe)
-    summary = train(args.data, args.out, cfg, progress=not args.json, hold_out_inits=index_set(args.hold_out_inits))
+    data = hdf5_inputs(args.data, Path(args.out) / "lerobot_import", progress=not args.json)
+    summary = train(data, args.out, cfg, progress=not args.json, hold_out_inits=index_set(args.hold_out_inits))
     if args.json:
         print_json(summary)
         return 0
@@ -62,7 +66,8 @@ def register(sub) -> None:
     from glovla.policies.vla.config import CAMERAS, IMAGE_NORMS, STATE_FEATURES, TrainConfig
 
     tr = sub.add_parser("train", help="train our small VLA on full demos (FullVLA) or on clips (local policies)")
-    tr.add_argument("--data", nargs="+", required=True, help="HDF5 demo or clip files")
+    tr.add_argument("--data", nargs="+", required=True,
+                    help="HDF5 demo or clip files, or LeRobot dataset directories (imported into OUT/lerobot_import)")
     tr.add_argument("--out", required=True, help="checkpoint directory (resumed if it holds a run)")
     add_config_flags(tr, TrainConfig, only=TRAIN_FLAGS,
                      choices={"state_features": sorted(STATE_FEATURES), "image_norm": IMAGE_NORMS,
