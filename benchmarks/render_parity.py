@@ -8,7 +8,7 @@ runs both and the comparison)::
     python benchmarks/render_parity.py compare ref.npz ours.npz
 
 ``render`` sets each official init state (no physics step: the same state in both versions) and
-renders the agentview and wrist cameras with robosuite's own renderer (profile ``reference``),
+renders the agentview and wrist cameras (``--profile``, default ``reference``: robosuite's own renderer),
 plus a segmentation that marks the floor's pixels. ``compare`` prints, per camera: mean intensity
 of the whole frame and of the floor (0-255), their ratio, the mean absolute per-pixel difference
 and the share of pixels that differ by more than 8 levels.
@@ -33,15 +33,15 @@ def render(args) -> int:
     from glovla.sim.tasks import get_task
 
     out: dict[str, np.ndarray] = {}
-    with simulator(SimConfig(image_size=args.size, render_profile="reference")) as sim:
+    with simulator(SimConfig(image_size=args.size, render_profile=args.profile)) as sim:
         for task_name in args.tasks:
             task = get_task(task_name)
             for init in args.inits:
                 sim.reset(task, init, warmup=False)
                 msim = sim.raw_env.env.sim
                 model = msim.model._model
-                floor = [i for i in range(model.ngeom) if "floor" in (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i)
-                                                                     or "")]
+                names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom)]
+                floor = [i for i, n in enumerate(names) if "floor" in n]
                 for cam in CAMERAS:
                     key = f"{task.short_name}/{init}/{cam}"
                     out[key + "/rgb"] = sim.render(cam, args.size)
@@ -49,9 +49,10 @@ def render(args) -> int:
                     seg = msim.render(args.size, args.size, camera_name=cam, segmentation=True)[::-1, ::-1]
                     is_geom = seg[..., 0] == int(mujoco.mjtObj.mjOBJ_GEOM)
                     out[key + "/floor"] = is_geom & np.isin(seg[..., 1], floor)
-    meta = {"mujoco": mujoco.__version__, "size": args.size, "tasks": args.tasks, "inits": args.inits}
+    meta = {"mujoco": mujoco.__version__, "profile": args.profile, "size": args.size, "tasks": args.tasks,
+            "inits": args.inits}
     np.savez_compressed(args.out, meta=json.dumps(meta), **out)
-    print(f"MuJoCo {mujoco.__version__}: {len(out) // 2} frames -> {args.out}")
+    print(f"MuJoCo {mujoco.__version__}, profile {args.profile}: {len(out) // 2} frames -> {args.out}")
     return 0
 
 
@@ -62,7 +63,8 @@ def compare(args) -> int:
     if not keys:
         print("no frames in common", file=sys.stderr)
         return 1
-    print(f"A = MuJoCo {ma['mujoco']}, B = MuJoCo {mb['mujoco']}; {ma['size']} px; {len(keys)} frames")
+    print(f"A = MuJoCo {ma['mujoco']} ({ma.get('profile', 'reference')}), B = MuJoCo {mb['mujoco']} "
+          f"({mb.get('profile', 'reference')}); {ma['size']} px; {len(keys)} frames")
     rows = []
     for cam in CAMERAS:
         ks = [k for k in keys if k.endswith(cam)]
@@ -76,7 +78,8 @@ def compare(args) -> int:
                "floor_B": fb[floor].mean() if floor.any() else float("nan"),
                "mad": np.abs(fa - fb).mean(), "changed": (diff > 8).mean()}
         rows.append(row)
-        print(f"{cam:<20} frame mean A {row['mean_A']:6.1f}  B {row['mean_B']:6.1f}  (B/A {row['mean_B'] / row['mean_A']:.3f})"
+        print(f"{cam:<20} frame mean A {row['mean_A']:6.1f}  B {row['mean_B']:6.1f}  "
+              f"(B/A {row['mean_B'] / row['mean_A']:.3f})"
               f" | floor ({100 * row['floor_share']:.0f} % of pixels) A {row['floor_A']:6.1f}  B {row['floor_B']:6.1f}"
               f"  (B/A {row['floor_B'] / row['floor_A']:.3f}) | mean |A-B| {row['mad']:.2f}, "
               f"{100 * row['changed']:.1f} % of pixels differ by > 8")
@@ -95,6 +98,7 @@ def main() -> int:
     r.add_argument("--tasks", nargs="+", default=["alphabet_soup", "cream_cheese", "ketchup", "milk", "butter"])
     r.add_argument("--inits", nargs="+", type=int, default=[0, 1])
     r.add_argument("--size", type=int, default=128)
+    r.add_argument("--profile", default="reference", help="rendering profile (glovla.sim.render.PROFILES)")
     r.set_defaults(fn=render)
     c = sub.add_parser("compare")
     c.add_argument("a")

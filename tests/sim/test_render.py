@@ -139,3 +139,28 @@ def test_a_rebuilt_simulator_frees_the_first_environment_in_a_fresh_process():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert "FIRST_ALIVE False" in out.stdout, out.stdout[-2000:] + out.stderr[-2000:]
+
+
+@pytest.mark.sim
+def test_the_upstream_profile_gives_back_mujoco_332s_frames():
+    """LIBERO's reference stack pins MuJoCo 3.3.2; the pinned 3.17 decodes textures as sRGB and
+    renders darker. The stored frame was rendered by MuJoCo 3.3.2 (robosuite's renderer, the
+    official init state, no physics step; ``benchmarks/render_parity.py``)."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    from glovla.scenes import simulator
+    from glovla.sim.tasks import get_task
+
+    ref = np.asarray(Image.open(Path(__file__).parents[1] / "data" / "mujoco332_alphabet_soup_init0_128.png"),
+                     dtype=np.float64)
+    frames = {}
+    for name in ("upstream", "faithful"):
+        with simulator(SimConfig(image_size=128, render_profile=name)) as sim:
+            sim.reset(get_task("alphabet_soup"), 0, warmup=False)
+            frames[name] = np.concatenate([sim.render(c, 128) for c in ("agentview", "robot0_eye_in_hand")], 1)
+    up = frames["upstream"].astype(np.float64)
+    assert np.abs(up - ref).mean() < 0.5 and np.abs(up - ref).max() <= 16
+    assert frames["faithful"].mean() < 0.8 * ref.mean()  # why the profile exists
+    assert PROFILES["upstream"].linear_textures and not PROFILES["faithful"].linear_textures

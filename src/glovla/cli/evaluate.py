@@ -11,8 +11,11 @@ from glovla.constants import GLOVLA, METHODS
 from glovla.evaluation.protocol import EPISODES_PER_RUN
 from glovla.grounding import DEFAULT_IDENTIFIER, IDENTIFIERS
 from glovla.policies.factory import image_size_for, spec_help
-from glovla.sim.render import DEFAULT_PROFILE, PROFILES
+from glovla.sim.render import DEFAULT_PROFILE, PROFILES, UPSTREAM_PROFILE
 from glovla.sim.scene import is_clean
+
+#: policy schemes that reach policies trained on images of LIBERO's reference stack (MuJoCo 3.3.2)
+UPSTREAM_SCHEMES = ("openpi", "gr00t", "lerobot")
 
 
 def transport_overrides(items) -> dict:
@@ -58,6 +61,25 @@ def _plus_groups(variants: list[str], tasks) -> list:
     return [([t], names, 1, 1) for t, names in by_task.items()]
 
 
+def render_profile_for(method: str, spec: str, given: str | None, quiet: bool = False) -> str:
+    """``given``, or the profile a policy's training images call for: ``upstream`` (LIBERO's
+    reference look) for remote VLAs and LeRobot checkpoints, else the default."""
+    import sys
+
+    from glovla.policies.factory import parse_spec, scheme_of
+
+    if given is not None:
+        return given
+    remote = sorted({scheme_of(s) for s in parse_spec(method, spec).values()} & set(UPSTREAM_SCHEMES))
+    if not remote:
+        return DEFAULT_PROFILE
+    if not quiet:
+        print(f"{method}: rendering with profile '{UPSTREAM_PROFILE}' for the {'/'.join(remote)} policy: textures as "
+              f"MuJoCo <= 3.3.2 (LIBERO's reference stack) draws them; --render-profile {DEFAULT_PROFILE} for this "
+              f"MuJoCo's own look", file=sys.stderr)
+    return UPSTREAM_PROFILE
+
+
 def cmd_eval(args) -> int:
     from glovla.evaluation.protocol import evaluate, plan, summarize
     from glovla.io import write_json_atomic
@@ -87,10 +109,11 @@ def cmd_eval(args) -> int:
     jobs = []  # several methods in one call share each (task, scene) build of a worker
     for method, spec in zip(args.method, args.policy):
         size = image_size_for(method, spec, args.image_size)
+        profile = render_profile_for(method, spec, args.render_profile, quiet=args.json)
         for g_tasks, g_scenes, runs, episodes in groups:
             jobs += plan(g_tasks, runs, episodes, method, spec, run.seed, size,
                          scenes=g_scenes, transport=transport, first_run=args.first_run,
-                         corruption=args.corruption, render_profile=args.render_profile, target=args.target,
+                         corruption=args.corruption, render_profile=profile, target=args.target,
                          localizer=args.localizer)
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address, video_format=args.video_format)
@@ -213,10 +236,12 @@ def register(sub) -> None:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
-    ev.add_argument("--render-profile", default=DEFAULT_PROFILE, choices=sorted(PROFILES),
-                    help="how camera frames are drawn: faithful (default; robosuite's pixels with less work), "
-                         "reference (robosuite's renderer) or fast (no anti-aliasing: other pixels; its "
-                         "episodes are kept apart in the tables as policy '...|render=fast')")
+    ev.add_argument("--render-profile", default=None, choices=sorted(PROFILES),
+                    help="how camera frames are drawn: faithful (the default for our policies; robosuite's "
+                         "pixels with less work), upstream (the default for openpi / GR00T / LeRobot policies: "
+                         "textures as MuJoCo <= 3.3.2, LIBERO's reference stack, draws them), reference "
+                         "(robosuite's renderer) or fast (no anti-aliasing); episodes of upstream and fast are "
+                         "kept apart in the tables as policy '...|render=NAME'")
     ev.add_argument("--target", default=DEFAULT_IDENTIFIER, choices=list(IDENTIFIERS), help=TARGET_HELP)
     ev.add_argument("--localizer", default="privileged", metavar="SPEC", help=LOCALIZER_HELP)
     ev.add_argument("--eta", type=float, default=0.0, metavar="M",

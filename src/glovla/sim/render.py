@@ -15,18 +15,29 @@ scene: the basket alone has 66 k), not by the number of pixels: an empty scene r
 - **no multisampling** (changes pixels): MuJoCo's offscreen buffer uses 4x MSAA by default; a
   buffer without it costs about a third less per frame but anti-aliases no edge.
 
+- **texture colour space** (changes pixels): MuJoCo 3.3.3 added a colour space to textures
+  (``mjModel.tex_colorspace``) and decodes LIBERO's PNG textures as sRGB; up to 3.3.2 every
+  texture was taken as linear. The same scene therefore renders much darker under the MuJoCo we
+  pin than under LIBERO's reference stack (which pins 3.3.2, the look of LIBERO's datasets and of
+  the public checkpoints trained on them): agentview frames 26 % darker, the floor 31 %
+  (``benchmarks/render_parity.py``). Marking every texture linear gives back 3.3.2's frames.
+
 Profiles (``SimConfig(render_profile=...)``):
 
-============  =======  ======  ===========================================================
-profile       culling  MSAA    pixels
-============  =======  ======  ===========================================================
-reference     no       model   robosuite's ``MjSim.render``, unchanged
-faithful      yes      model   identical to ``reference`` (checked by the simulator tests)
-fast          yes      off     differ at edges; measured by ``benchmarks/render_cost.py``
-============  =======  ======  ===========================================================
+============  =======  ======  ========  ========================================================
+profile       culling  MSAA    textures  pixels
+============  =======  ======  ========  ========================================================
+reference     no       model   model     robosuite's ``MjSim.render``, unchanged
+faithful      yes      model   model     identical to ``reference`` (checked by the simulator tests)
+fast          yes      off     model     differ at edges; measured by ``benchmarks/render_cost.py``
+upstream      yes      model   linear    MuJoCo 3.3.2's frames, i.e. LIBERO's reference stack's
+                                         (checked against a 3.3.2 frame by the simulator tests)
+============  =======  ======  ========  ========================================================
 
-``faithful`` is the default. ``fast`` is for exploration: a number produced with it is not
-comparable with one produced with the others until both policies are re-evaluated under it.
+``faithful`` is the default, and the look our demos and policies were made with. ``upstream``
+is for policies trained on LIBERO's own data (``glovla eval`` picks it for remote policies).
+``fast`` is for exploration: a number produced with it is not comparable with one produced with
+the others until both policies are re-evaluated under it.
 """
 
 from __future__ import annotations
@@ -43,21 +54,27 @@ class RenderProfile:
     Attributes:
         cull: drop mesh geoms outside the view frustum before drawing (pixel-identical).
         msaa: keep the model's multisample count (``vis.quality.offsamples``); ``False`` = none.
+        linear_textures: take every texture as linear colour, as MuJoCo <= 3.3.2 did (no effect
+            on a MuJoCo without texture colour spaces).
     """
 
     cull: bool
     msaa: bool
+    linear_textures: bool = False
 
 
 PROFILES: dict[str, RenderProfile] = {
     "reference": RenderProfile(cull=False, msaa=True),
     "faithful": RenderProfile(cull=True, msaa=True),
     "fast": RenderProfile(cull=True, msaa=False),
+    "upstream": RenderProfile(cull=True, msaa=True, linear_textures=True),
 }
 DEFAULT_PROFILE = "faithful"
+#: the profile for policies trained on images of LIBERO's reference stack (MuJoCo 3.3.2)
+UPSTREAM_PROFILE = "upstream"
 #: Profiles whose frames are the same bit for bit share a class; records made under one class
 #: are never mixed with another's.
-PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast"}
+PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast", "upstream": "upstream"}
 
 #: Bounding spheres are inflated by this factor plus :data:`CULL_SLACK_M` before the test, so
 #: float round-off in the frustum planes can never drop a geom that reaches into the view.
@@ -140,6 +157,8 @@ class FrameRenderer:
         self.culled_geoms = 0  # geoms culling dropped, summed over frames
         self.ctx = None
         self._attach()
+        if self.profile.linear_textures:
+            self._linear_textures()
         # One bounding sphere per mesh geom (the model's radius, inflated once here); -1 = never cull.
         m = self.model
         self._radius = np.where(m.geom_type == mujoco.mjtGeom.mjGEOM_MESH,
@@ -155,6 +174,14 @@ class FrameRenderer:
             ctx.con.free()
             ctx._set_mujoco_context_and_buffers()
         self.ctx = ctx
+
+    def _linear_textures(self) -> None:
+        """Mark every texture linear and upload them again (a context made later uploads them so)."""
+        cs = getattr(self.model, "tex_colorspace", None)
+        if cs is None or self.model.ntex == 0:  # MuJoCo <= 3.3.2: textures are linear already
+            return
+        cs[:] = int(self._mj.mjtColorSpace.mjCOLORSPACE_LINEAR)
+        self.upload_textures(range(self.model.ntex))
 
     def _mirrors_or_shadows(self, scn) -> bool:
         """Whether this frame draws from another viewpoint (shadow maps or reflections)."""
