@@ -52,6 +52,8 @@ def test_an_act_policy_drives_glovla_and_fullvla_episodes(tmp_path):
     rows = [json.loads(x) for x in (out / "records.jsonl").read_text().splitlines()]
     assert sorted(r["method"] for r in rows) == ["fullvla", "glovla"]
     for r in rows:
-        assert r["error"] is None and r["steps"] > 0 and r["policy_id"] == spec and r["policy_queries"] > 0
+        assert r["error"] is None and r["steps"] > 0 and r["policy_queries"] > 0
+        # a LeRobot policy is trained on LIBERO's own images: their look (glovla.sim.render)
+        assert r["render_profile"] == "upstream" and r["policy_id"] == f"{spec}|render=upstream"
     glovla, = (r for r in rows if r["method"] == "glovla")
     assert glovla["steps_per_mode"]["app"] > 0 and glovla["steps_per_mode"]["grasp"] > 0  # the controller, then ACT
