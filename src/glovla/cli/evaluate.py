@@ -175,9 +175,11 @@ def cmd_rollout(args) -> int:
     seed = episode_seed(args.seed, task.index, args.init)
     cfg = EpisodeConfig(method=args.method, transport=TransportConfig(**transport_overrides(args.transport)),
                         record_video=bool(args.video), target=args.target, localizer=args.localizer)
-    with simulator(SimConfig(image_size=size)) as sim:
+    profile = render_profile_for(args.method, args.policy, args.render_profile, quiet=args.json)
+    with simulator(SimConfig(image_size=size, render_profile=profile)) as sim:
         policies = make_policies(args.method, args.policy, sim, seed=seed)
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
+    rec["render_profile"] = profile
     frames = rec.pop("video", None)
     if args.video and frames is not None and len(frames):
         from glovla.evaluation.video import write_video
@@ -263,6 +265,9 @@ def register(sub) -> None:
     ro.add_argument("--method", required=True, choices=list(METHODS))
     ro.add_argument("--policy", required=True, help=f"{spec_help()}, or grasp=SPEC,place=SPEC")
     ro.add_argument("--task", required=True)
+    ro.add_argument("--render-profile", default=None, choices=sorted(PROFILES),
+                    help="how camera frames are drawn (default: upstream for openpi / GR00T / LeRobot policies, "
+                         "faithful for ours; see glovla eval --help)")
     ro.add_argument("--init", type=int, default=0, help="official init state index")
     ro.add_argument("--scene", help="LIBERO-Challenge scene id, a scene file (FILE.json) or a LIBERO-Plus "
                     "variant name (default: clean)")
