@@ -1,6 +1,9 @@
 """The recipe ablation on the episodes both recipes have: plain vs robust, per method and type.
 
-    python docs/results/libero_challenge/recipe_pairs.py ROBUST_DIR PLAIN_DIR
+    python docs/results/libero_challenge/recipe_pairs.py ROBUST_DIR PLAIN_DIR [NAME_A NAME_B]
+
+Any two evaluations of the same episodes pair up the same way: NAME_A and NAME_B (default
+``robust`` and ``plain``) label the columns, e.g. ``privileged learned`` for two localizers.
 
 For every (scene, task, init state, method) the plain directory holds, the robust directory's
 record of the same episode; prints success per method, overall and per perturbation type, for
@@ -24,7 +27,7 @@ def current(r: dict) -> bool:
     return have == DEFAULTS or same_under_budgets(r, have, DEFAULTS)
 
 
-def main(robust: str, plain: str) -> int:
+def main(robust: str, plain: str, name_a: str = "robust", name_b: str = "plain") -> int:
     rob = {k[1:5]: v for k, v in RecordStore(robust).latest().items() if current(v)}
     pla = {k[1:5]: v for k, v in RecordStore(plain).latest().items() if current(v)}
     both = sorted(set(rob) & set(pla), key=str)
@@ -38,16 +41,16 @@ def main(robust: str, plain: str) -> int:
                 n[(method, group, recipe)] += 1
                 ok[(method, group, recipe)] += bool(recs[k]["success"]) and not recs[k].get("error")
     groups = sorted({g for _, g, _ in n}, key=lambda g: (g != "all", g))
-    print(f"{len(both)} episodes recorded for both recipes")
-    print(f"{'method':<8} {'group':<14} {'episodes':>8} {'plain':>8} {'robust':>8}")
+    print(f"{len(both)} episodes recorded in both")
+    print(f"{'method':<8} {'group':<14} {'episodes':>8} {name_b:>10} {name_a:>10}")
     for method in ("fullvla", "glovla"):
         for g in groups:
             e = n[(method, g, "plain")]
             if e:
-                print(f"{method:<8} {g:<14} {e:>8} {100 * ok[(method, g, 'plain')] / e:>7.1f}% "
-                      f"{100 * ok[(method, g, 'robust')] / e:>7.1f}%")
+                print(f"{method:<8} {g:<14} {e:>8} {100 * ok[(method, g, 'plain')] / e:>9.1f}% "
+                      f"{100 * ok[(method, g, 'robust')] / e:>9.1f}%")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(*sys.argv[1:3]))
+    sys.exit(main(*sys.argv[1:5]))
