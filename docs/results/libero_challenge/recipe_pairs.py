@@ -34,8 +34,11 @@ def main(robust: str, plain: str, name_a: str = "robust", name_b: str = "plain")
     n, ok = Counter(), Counter()
     for k in both:
         scene, _, _, method = k
-        spec = get_scene(scene)
-        kind = spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
+        if scene in (None, "clean"):
+            kind = "clean"
+        else:
+            spec = get_scene(scene)
+            kind = spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
         for recipe, recs in (("robust", rob), ("plain", pla)):
             for group in ("all", kind):
                 n[(method, group, recipe)] += 1
