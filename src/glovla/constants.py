@@ -30,6 +30,11 @@ TRUE_BASKET_CENTER = "true_basket_center"
 OBSTACLES = "obstacles"
 #: (2, 3) float, m: lower and upper corners of the target's collision box (the carried extent)
 OBJECT_BOUNDS = "object_bounds"
+#: Multi-object tasks only (:attr:`glovla.sim.tasks.TaskSpec.multi`): (N, 3) float, m, the centers
+#: of the N targets in the task's order, and (N,) bool, whether LIBERO's ``In`` predicate of the
+#: goal holds for each target now (the task's success is all of them)
+TARGET_CENTERS = "target_centers"
+PLACED = "placed"
 
 PIXEL_KEYS = (IMAGE, WRIST_IMAGE)
 
@@ -53,6 +58,9 @@ CLEAN_SCENE = "clean"
 ACTION_DIM = 7
 #: robosuite 1.4 OSC_POSE output scale: a unit position command moves 0.05 m, a unit rotation 0.5 rad.
 OSC_POS_SCALE_M = 0.05
+#: Multi-object tasks: distance between neighbouring place points in the basket, along world y, m
+#: (the basket's inside is ~0.16 m square, a product ~0.07 m across; :func:`glovla.geometry.basket_slots`)
+BASKET_SLOT_SPACING_M = 0.08
 OSC_ROT_SCALE_RAD = 0.5
 
 
@@ -87,6 +95,18 @@ SUITES: dict[str, SuiteSpec] = {
         bddl_folder="libero_object",
         init_folder="libero_object",
         max_steps=280,
+        warmup_steps=10,
+        warmup_action=(0.0,) * 6 + (-1.0,),
+        control_hz=20,
+        num_init_states=50,
+    ),
+    # Two-object tasks on LIBERO-Object's scenes (glovla.sim.tasks): LIBERO-Object's files and
+    # settings, with LIBERO-10's step limit (its two-object basket tasks are official there).
+    "libero_object_pairs": SuiteSpec(
+        name="libero_object_pairs",
+        bddl_folder="libero_object",
+        init_folder="libero_object",
+        max_steps=520,
         warmup_steps=10,
         warmup_action=(0.0,) * 6 + (-1.0,),
         control_hz=20,

@@ -16,6 +16,7 @@ Layout (LIBERO's / robomimic's, plus glovla's per-step centers)::
         obs/ee_pos (T, 3) m;  obs/ee_ori (T, 3) axis-angle rad;  obs/ee_states (T, 6)
         obs/gripper_states (T, 2) m;  obs/joint_states (T, 7) rad
         obs/object_center (T, 3) m;  obs/basket_center (T, 3) m   (c_o, c_b per step)
+        obs/target_index (T,) int  (multi-object tasks: which target c_o is, in the task's order)
 
 A clip file (``glovla extract``) has the same layout with clips for demos; ``data`` adds
 ``phase`` (grasp | place), ``r_o`` and ``r_b`` (m, the radii it was cut with, Sec. III-B),
@@ -92,7 +93,7 @@ def file_attrs(task: TaskSpec, image_size: int, sim_config=None, scene: str | No
         "env_args": json.dumps(env_args(task, cfg, scene)),
         "problem_info": json.dumps({"problem_name": "libero_floor_manipulation",
                                     "language_instruction": task.instruction}),
-        "bddl_file_content": bddl_path.read_text(),
+        "bddl_file_content": task.bddl(bddl_path.read_text()),
         "suite": task.suite,
         "task": task.short_name,
         "instruction": task.instruction,
@@ -155,6 +156,8 @@ def obs_arrays(arr: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         "object_center": arr["object_center"],
         "basket_center": arr["basket_center"],
     }
+    if "target_index" in arr:  # multi-object tasks
+        out["target_index"] = arr["target_index"]
     if "image" in arr:
         out["agentview_rgb"] = arr["image"]
         out["eye_in_hand_rgb"] = arr["wrist_image"]

@@ -351,3 +351,11 @@ def camera_to_world(cam_xpos, cam_xmat) -> np.ndarray:
     t[:3, :3] = np.asarray(cam_xmat, dtype=np.float64).reshape(3, 3) @ MUJOCO_TO_OPENCV
     t[:3, 3] = np.asarray(cam_xpos, dtype=np.float64)
     return t
+
+
+def basket_slots(n: int, spacing: float) -> np.ndarray:
+    """Place points of ``n`` objects relative to the basket center, (n, 2) m in world xy: along
+    world y, ``spacing`` apart and centred on the basket (``n = 1``: the centre itself)."""
+    if n < 1 or not (spacing >= 0):
+        raise ValueError(f"basket_slots: n >= 1 and spacing >= 0, got n={n}, spacing={spacing}")
+    return np.stack([np.zeros(n), (np.arange(n) - (n - 1) / 2.0) * spacing], axis=1)

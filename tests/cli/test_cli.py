@@ -7,10 +7,12 @@ import pytest
 from glovla.cli import main
 
 
-def test_tasks_json_lists_ten(capsys):
+def test_tasks_json_lists_the_ten_tasks_then_the_ten_pairs(capsys):
     assert main(["tasks", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert len(rows) == 10 and rows[0]["short_name"] == "alphabet_soup"
+    assert len(rows) == 20 and rows[0]["short_name"] == "alphabet_soup"
+    assert [r["suite"] for r in rows] == ["libero_object"] * 10 + ["libero_object_pairs"] * 10
+    assert rows[10]["objects"] == ["alphabet_soup_1", "salad_dressing_1"] and rows[10]["max_steps"] == 520
 
 
 def test_unknown_task_exits_2_with_the_valid_names(capsys):

@@ -245,6 +245,31 @@ def test_our_client_returns_the_first_seven_action_dims_and_the_server_timing():
     assert reply["server_timing"]["infer_ms"] >= 0.0
 
 
+def test_our_client_clips_actions_beyond_the_range_as_robosuite_would():
+    # a regression head unnormalized back to LIBERO's units overshoots: robosuite clips the arm
+    # deltas and reads only the gripper's sign, so the client clips and the simulator accepts it
+    raw = np.zeros((10, 7), np.float32)
+    raw[:, 2] = -0.72
+    raw[0, 0], raw[1, 1], raw[:, 6] = 1.3, -4.0, -1.02
+    with _served(_Recording(raw)) as server, OpenPIClientPolicy("127.0.0.1", server.port,
+                                                                  expect_horizon=10) as client:
+        actions = client.infer(_obs())["actions"]
+    assert actions[0, 0] == 1.0 and actions[1, 1] == -1.0 and np.all(actions[:, 6] == -1.0)
+    np.testing.assert_allclose(actions[:, 2], -0.72, rtol=1e-6)  # values in range untouched
+    from glovla.sim import validate_action
+    for a in actions:
+        validate_action(a)  # would raise InvalidActionError on the unclipped ones
+    with pytest.raises(ValueError, match=r"outside \[-1, 1\]"):
+        validate_action(raw[0])
+
+
+def test_gr00t_actions_beyond_the_range_are_clipped():
+    from glovla.policies.clients.gr00t import ACTION_KEYS, actions_from_gr00t
+    reply = {k: np.full((1, 2, 1), v, np.float32) for k, v in zip(ACTION_KEYS, (1.2, -0.5, 0.0, 0.0, 0.0, -3.0, 0.0))}
+    a = actions_from_gr00t(reply, who="test", binarize_gripper=False)
+    np.testing.assert_allclose(a[0], [1.0, -0.5, 0.0, 0.0, 0.0, -1.0, 1.0], rtol=1e-6)
+
+
 @pytest.mark.parametrize("actions, match", [
     (np.zeros((10, 5), np.float32), r"shape \(10, 5\)"),
     (np.full((10, 7), np.nan, np.float32), "non-finite"),

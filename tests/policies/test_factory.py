@@ -69,6 +69,19 @@ def test_remote_clients_are_built_without_connecting_and_cached():
     assert make_policies("fullvla", "openpi://127.0.0.1", sim=None)["full"].uri.endswith(":8000")  # no port: default
 
 
+def test_the_cache_shares_a_build_between_local_roles_but_not_with_the_full_episode_role(monkeypatch):
+    import glovla.policies.factory as F
+
+    built = []
+    monkeypatch.setattr(F, "_build", lambda spec, sim, role, seed: built.append(role) or object())
+    cache = {}
+    g = make_policies("glovla", "openpi://127.0.0.1:9", sim=None, cache=cache)
+    f = make_policies("fullvla", "openpi://127.0.0.1:9", sim=None, cache=cache)
+    assert g["grasp"] is g["place"] and f["full"] is not g["grasp"]  # lerobot builds them differently
+    assert built == ["grasp", "full"]
+    assert make_policies("fullvla", "openpi://127.0.0.1:9", sim=None, cache=cache)["full"] is f["full"]
+
+
 def test_lerobot_spec_fails_clearly_without_a_checkpoint(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a LeRobot pretrained_model directory"):
         make_policies("fullvla", f"lerobot:{tmp_path}", sim=None)

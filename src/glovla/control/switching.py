@@ -129,17 +129,18 @@ class HybridPolicy:
         self._planner = PlannerConfig() if config.planner == "clearance" else None
 
     # ---------------------------------------------------------------------------------------
-    def reset(self, obs: dict) -> None:
-        """Start an episode in ``app`` at t = 0; record the object's resting height (m) from ``obs``."""
+    def reset(self, obs: dict, t0: int = 0) -> None:
+        """Start an episode in ``app`` at t = ``t0`` (0; a later stage of a multi-object sequence
+        starts where the one before ended); record the object's resting height (m) from ``obs``."""
         self.rest_z = float(_vec3(obs, OBJECT_CENTER)[2])
-        self.t = 0
+        self.t = int(t0)
         self.mode = Mode.APP
-        self.t_mode = 0  # t_m, the entry time of the current mode
+        self.t_mode = self.t  # t_m, the entry time of the current mode
         for b in self._brokers.values():
             b.reset()
         self.steps_per_mode = {m.value: 0 for m in _NEXT}
         self.queries = 0
-        self.mode_timeline: list[tuple[int, str]] = [(0, Mode.APP.value)]
+        self.mode_timeline: list[tuple[int, str]] = [(self.t, Mode.APP.value)]
         self.handoffs: list[dict] = []
         self.exits: list[dict] = []
         self.retries: list[dict] = []

@@ -12,6 +12,7 @@ is recorded), so controller steps cost physics only.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import traceback
 from collections.abc import Callable
@@ -23,9 +24,11 @@ from glovla import constants as K
 from glovla.constants import METHODS
 from glovla.control.base import Controller, ControllerLog
 from glovla.control.fullvla import FullVLAController
+from glovla.control.sequence import SequencedHybrid
 from glovla.control.switching import HybridPolicy
 from glovla.control.transport import TransportConfig
 from glovla.evaluation.records import EpisodeRecord
+from glovla.geometry import basket_slots
 from glovla.grounding import DEFAULT_IDENTIFIER, Target, get_identifier
 from glovla.localization import make_localizer
 from glovla.localization.base import DEFAULT_LOCALIZER, apply_estimate
@@ -67,6 +70,13 @@ class EpisodeConfig:
 
 def _hybrid(task, policies: dict[str, Policy], transport: TransportConfig, instruction: str,
             target: Target | None = None) -> Controller:
+    if task.multi:  # one stage per target, each placing at its own point in the basket
+        slots = basket_slots(len(task.targets), K.BASKET_SLOT_SPACING_M)
+        stages = [HybridPolicy(policies["grasp"], policies["place"],
+                               dataclasses.replace(transport, rho_b=tuple(np.add(transport.rho_b, slot).tolist())),
+                               task.grasp_instruction_for(o), task.place_instruction)
+                  for o, slot in zip(task.targets, slots)]
+        return SequencedHybrid(stages, task.targets)
     grasp = (target or Target(task.object_name, DEFAULT_IDENTIFIER)).grasp_instruction
     return HybridPolicy(policies["grasp"], policies["place"], transport, grasp, task.place_instruction)
 
@@ -105,16 +115,17 @@ def check_policies(method: str, policies: dict[str, Policy]) -> None:
 
 
 class ContactCounter:
-    """The collision metric of a record (``contacts``): control steps in which the robot or the
-    target touches another object (the basket and the floor do not count) in a way it did not at
+    """The collision metric of a record (``contacts``): control steps in which the robot or a
+    target (every target of a multi-object task) touches another object (the basket and the floor do not count) in a way it did not at
     the episode's start (objects that start in contact stay out of it), the objects touched, and
     the steps per controller mode (``app``/``grasp``/``trans``/``place``; FullVLA: ``full``)."""
 
-    def __init__(self, sim: LiberoSim, target_name: str, basket_name: str):
+    def __init__(self, sim: LiberoSim, targets: str | tuple[str, ...], basket_name: str):
+        targets = (targets,) if isinstance(targets, str) else tuple(targets)
         self._sim = sim
-        self._names = {sim.body_id(n): n for n in sim.body_boxes() if n not in (target_name, basket_name)}
+        self._names = {sim.body_id(n): n for n in sim.body_boxes() if n not in (*targets, basket_name)}
         self._obstacles = np.array(sorted(self._names), dtype=np.int64)
-        self._movers = np.array([sim.robot_root(), sim.body_id(target_name)], dtype=np.int64)
+        self._movers = np.array([sim.robot_root(), *(sim.body_id(t) for t in targets)], dtype=np.int64)
         self._start = self._pairs()
         self.steps = 0
         self.by_mode: dict[str, int] = {}
@@ -193,6 +204,9 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
         loc = make_localizer(config.localizer) if CONTROLLERS[config.method][2] else None
         if loc is not None and loc.spec == DEFAULT_LOCALIZER:
             loc = None
+        if loc is not None and task.multi:
+            raise ValueError(f"localizer {loc.spec!r}: multi-object tasks take the privileged localizer "
+                             f"only (a localizer estimates one target per episode)")
         est, est_t = None, -1
         if loc is not None:
             record.localizer = loc.spec
@@ -211,15 +225,18 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
 
         def observed(o):  # the localizer's centers; the planner's boxes when it plans
             o = localized(o)
-            return with_geometry(o, sim, carried, task.basket_name) if planned else o
+            return with_geometry(o, sim, sim.target if task.multi else carried, task.basket_name) if planned else o
 
-        contacts = ContactCounter(sim, task.object_name, task.basket_name)
+        contacts = ContactCounter(sim, task.targets, task.basket_name)
         obs = observed(obs)
         ctrl.reset(obs)
         while sim.t < max_steps and not success:
             ctrl.advance(obs, success)
             if ctrl.done:
                 break
+            if getattr(ctrl, "target", sim.target) != sim.target:  # a multi-object sequence's next target
+                sim.set_target(ctrl.target)
+                obs = observed(sim.observe())
             if ctrl.needs_pixels():
                 obs = observed(sim.observe(pixels=True))
                 if config.record_video:

@@ -41,7 +41,8 @@ class RunConfig:
     expert's evaluation, LIBERO-Challenge feasibility); each command sets its own defaults.
 
     Attributes:
-        tasks: LIBERO-Object tasks, short names or indices (empty: all ten).
+        tasks: tasks, short names or indices (empty: LIBERO-Object's ten; ``pairs``: the ten
+            two-object tasks of :mod:`glovla.sim.tasks`).
         episodes: init states per task (and per run, where there are runs), from index 0.
         workers: worker processes (each keeps one simulator).
         seed: base seed; an episode's seed depends only on (seed, task, init state).
@@ -63,11 +64,12 @@ class RunConfig:
 
     def task_list(self) -> list:
         """The :class:`~glovla.sim.tasks.TaskSpec` objects, in the given order; all ten when empty
-        (a comma-separated entry counts as several)."""
-        from glovla.sim import TASKS
+        (a comma-separated entry counts as several; ``pairs`` as the ten two-object tasks)."""
+        from glovla.sim.tasks import TASK_GROUPS, TASKS
 
         names = [p.strip() for v in self.tasks for p in str(v).split(",") if p.strip()]
-        return [get_task(n) for n in names] if names else list(TASKS)
+        return [t for n in names for t in (TASK_GROUPS[n] if n in TASK_GROUPS else (get_task(n),))] if names \
+            else list(TASKS)
 
 
 def episode_key(r: dict) -> tuple:

@@ -36,6 +36,8 @@ class Trajectory:
     basket_center: list = field(default_factory=list)
     image: list = field(default_factory=list)
     wrist_image: list = field(default_factory=list)
+    #: multi-object tasks: index of the target being taken at step t (into ``task.targets``)
+    target_index: list = field(default_factory=list)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.__dict__.items() if len(v)}
@@ -58,6 +60,11 @@ def run_expert_episode(
     ``scene`` is a LIBERO-Challenge scene id (``None`` = clean LIBERO-Object); ``config`` an
     :class:`~glovla.expert.scripted.ExpertConfig` (default: its defaults).
 
+    A multi-object task is a sequence of pick-and-places, one per target in the task's order:
+    once LIBERO's predicate for the current target has held for ``settle_steps`` steps, the next
+    target becomes the simulator's (:meth:`~glovla.sim.LiberoSim.set_target`) and a new expert
+    takes it from where the hand is (its seed drawn from ``seed`` and the target's index).
+
     Returns ``(result, trajectory)``; ``trajectory`` is ``None`` unless ``record``. The result holds
     ``success``, ``steps`` and the expert's sampled parameters.
     """
@@ -66,13 +73,17 @@ def run_expert_episode(
     t0 = time.perf_counter()
     obs = sim.reset(task, init_index, scene=scene)
     expert = ScriptedExpert(sim, seed=seed, config=config)
+    experts = [expert]
     traj = Trajectory() if record else None
     success, after = False, 0
+    k, placed_for = 0, 0  # the current target's index; steps its predicate has held
     steps = 0
     for steps in range(1, max_steps + 1):  # noqa: B007 - the count is read after the loop
         if record and pixels:
             obs = sim.observe(pixels=True)
         action = expert.infer(obs)["actions"][0]
+        if record and task.multi:
+            traj.target_index.append(k)
         if record:
             traj.actions.append(action)
             traj.states.append(sim.get_state())
@@ -93,6 +104,15 @@ def run_expert_episode(
             after += 1
             if after > settle_steps:
                 break
+        elif task.multi and k + 1 < len(task.targets):
+            placed_for = placed_for + 1 if obs[K.PLACED][k] else 0
+            if placed_for > settle_steps:  # the next target, from where the hand is
+                k, placed_for = k + 1, 0
+                sim.set_target(task.targets[k])
+                sub_seed = int(np.random.SeedSequence([int(seed), k]).generate_state(1)[0])
+                expert = ScriptedExpert(sim, seed=sub_seed, config=config)  # places at target k's slot
+                experts.append(expert)
+                obs = sim.observe()
     result = {
         "task": task.short_name,
         "scene": getattr(scene, "id", scene),  # a builder by its id
@@ -105,6 +125,9 @@ def run_expert_episode(
         "yaw_change": round(float(expert.yaw_change), 4),
         "final_phase": str(expert.phase),  # where a failed episode stopped
     }
+    if task.multi:  # per target taken: its expert's parameters, and how far the sequence got
+        result["targets_started"] = k + 1
+        result["target_params"] = [{n: round(v, 5) for n, v in e.params.items()} for e in experts]
     return result, traj
 
 

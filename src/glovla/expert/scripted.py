@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from glovla import constants as K
-from glovla.geometry import Rotation, rot_z, rotvec_between, xy_box_distance
+from glovla.geometry import Rotation, basket_slots, rot_z, rotvec_between, xy_box_distance
 from glovla.gripper import LIBERO_CLOSE, LIBERO_OPEN
 from glovla.policies.base import BasePolicy
 
@@ -68,6 +68,9 @@ class ExpertConfig:
     max_grasp_depth_m: float = 0.02
     place_offset_range: tuple[float, float] = (-0.02, 0.02)  #: place point xy offset from basket center, m
     release_above_rim_range: tuple[float, float] = (0.02, 0.05)  #: object bottom above basket rim, m
+    #: multi-object tasks: distance between neighbouring place points, along world y, m (the N
+    #: targets go to N points centred on the basket, :func:`glovla.geometry.basket_slots`)
+    slot_spacing_m: float = K.BASKET_SLOT_SPACING_M
     carry_above_rim: float = 0.06  #: object bottom above the basket rim while carrying, m
     lift_height: float = 0.24  #: grip-site height after grasping (before clearance check), m
     tol_via: float = 0.03
@@ -144,11 +147,26 @@ class ScriptedExpert(BasePolicy):
         self._start: np.ndarray | None = None
         self._grasp_offset: float | None = None  # grip-site height above the object bottom at grasp
         self.grasp_shift = np.zeros(2)  # grasp point minus object center in xy, m
+        self._slot: np.ndarray | None = None  # place point minus basket center in xy, m (first use)
         self.yaw_change = 0.0  # gripper yaw change chosen for the grasp, rad
         self._prev_fingers: np.ndarray | None = None  # finger joints at the last query, m
         self.phase_log: list[str] = []
 
     # -------------------------------------------------------------- geometry
+    @property
+    def slot(self) -> np.ndarray:
+        """The place point minus the basket center in xy (before the random offset), (2,) m: the
+        centre for a single-object task; in a multi-object task the simulator's current target's
+        point of :func:`glovla.geometry.basket_slots` (read at first use, so that an expert made
+        or reset before the simulator moved on to its target still places it at its own point)."""
+        if self._slot is None:
+            targets = tuple(getattr(getattr(self.sim, "task", None), "targets", ()))
+            self._slot = np.zeros(2)
+            if len(targets) > 1:
+                slots = basket_slots(len(targets), self.config.slot_spacing_m)
+                self._slot = slots[targets.index(self.sim.target)]
+        return self._slot
+
     def _targets(self, obs) -> dict[str, np.ndarray]:
         c, p = self.config, self.params
         lo, hi = self.sim.object_bounds()
@@ -170,7 +188,7 @@ class ScriptedExpert(BasePolicy):
         via = np.r_[(start[:2] + hover[:2]) / 2.0 + p["via_lateral"] * n, max(start[2], hover_z) + p["via_height"]]
         rim = float(bhi[2])
         carry_z = rim + c.carry_above_rim + grasp_off
-        place_xy = bas_c[:2] + np.array([p["place_dx"], p["place_dy"]])
+        place_xy = bas_c[:2] + self.slot + np.array([p["place_dx"], p["place_dy"]])
         return {
             "via": via,
             "hover": hover,

@@ -48,3 +48,17 @@ def check_actions(actions, who: str = "policy") -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{who} returned non-finite actions")
     return a
+
+
+def clip_to_action_range(actions: np.ndarray) -> np.ndarray:
+    """(H, 7) actions clipped to LIBERO's [-1, 1], as robosuite treats any action it is given.
+
+    The public LIBERO evaluations (openpi's LIBERO example, LeRobot's LIBERO env) pass a
+    policy's actions to ``env.step`` unchanged, and robosuite then clips the six arm deltas to
+    the OSC controller's input range [-1, 1] and uses only the sign of the gripper's. Policies
+    that regress normalized actions back to LIBERO's units (LeRobot's ACT, pi0) routinely return
+    a gripper of -1.02 or a delta of 1.05; :func:`glovla.sim.validate_action` refuses those, so
+    the clients for such policies clip first: the simulator then moves exactly as robosuite
+    would have moved it with the unclipped action.
+    """
+    return np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)

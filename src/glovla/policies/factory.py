@@ -129,7 +129,11 @@ def _gr00t(arg, sim, role, seed):
 def _lerobot(arg, sim, role, seed):
     from glovla.policies.clients.lerobot import LeRobotPolicy
 
-    return LeRobotPolicy(arg)
+    # A local policy (grasp, place) is queried for whole chunks, so that each mode entry starts
+    # from a fresh prediction: LeRobot's select_action keeps a queue of actions across calls,
+    # which would carry the end of the grasp's chunk into the place phase. A full-episode policy
+    # steps through select_action as lerobot-eval does.
+    return LeRobotPolicy(arg, chunk=role in ("grasp", "place"))
 
 
 def _oracle(arg, sim, role, seed):
@@ -218,12 +222,14 @@ def _build(spec: str, sim, phase: str, seed: int) -> Policy:
 def _one(spec: str, sim, phase: str, seed: int, cache: dict | None) -> Policy:
     # Privileged stand-ins hold per-episode state tied to the simulator and follow ``seed``: built
     # fresh. Checkpoints and clients are costly to load or connect and are reset per episode:
-    # reused from ``cache`` when one is given (one cache per worker process).
+    # reused from ``cache`` when one is given (one cache per worker process), apart for local
+    # and full-episode roles, which a scheme may build differently (lerobot: chunked or not).
     if scheme(spec).privileged or cache is None:
         return _build(spec, sim, phase, seed)
-    if spec not in cache:
-        cache[spec] = _build(spec, sim, phase, seed)
-    return cache[spec]
+    key = (spec, phase == "full")
+    if key not in cache:
+        cache[key] = _build(spec, sim, phase, seed)
+    return cache[key]
 
 
 def parse_spec(method: str, spec: str) -> dict[str, str]:

@@ -50,7 +50,7 @@ import numpy as np
 from glovla import constants as K
 from glovla.extras import require
 from glovla.gripper import paper_to_libero
-from glovla.policies.base import BasePolicy, check_actions
+from glovla.policies.base import BasePolicy, check_actions, clip_to_action_range
 from glovla.policies.clients import PolicyConnectionError, RemotePolicyError, backoff_delay, check_retry_args
 
 logger = logging.getLogger(__name__)
@@ -149,7 +149,7 @@ def actions_from_gr00t(action: Any, who: str, batched: bool = True, gripper_one_
     a[:, -1] = paper_to_libero(g)
     if binarize_gripper:
         a[:, -1] = np.sign(a[:, -1])
-    return check_actions(a, who=who)
+    return clip_to_action_range(check_actions(a, who=who))
 
 
 class Gr00tClientPolicy(BasePolicy):

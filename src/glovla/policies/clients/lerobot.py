@@ -4,8 +4,15 @@ Targets LeRobot's processor-pipeline API (0.4.x and 0.5.x): ``lerobot.configs.po
 PreTrainedConfig.from_pretrained``, ``lerobot.policies.factory.get_policy_class`` and
 ``make_pre_post_processors(policy_cfg, pretrained_path=..., preprocessor_overrides=...)``, then
 ``policy.select_action`` / ``policy.predict_action_chunk`` between the pre- and post-processor,
-as ``lerobot-eval`` does. LeRobot >= 0.5 needs Python >= 3.12; this module was written from that
-documented API and is **untested here** (the development machine has Python 3.11).
+as ``lerobot-eval`` does. Tested with LeRobot 0.4.4 in its own environment (``make
+test-lerobot``: ACT policies, random and trained, in GloVLA and FullVLA episodes); LeRobot >= 0.5
+needs Python >= 3.12 and is untested here.
+
+The ``lerobot:PATH`` spec builds GloVLA's local policies with ``chunk=True`` (a fresh chunk on
+each query, so a mode entry never executes actions queued in the mode before) and a FullVLA
+policy with ``chunk=False`` (``select_action`` and its queue, as ``lerobot-eval`` runs it).
+Actions are clipped to [-1, 1] (:func:`~glovla.policies.base.clip_to_action_range`): ACT's
+unnormalized outputs overshoot (a gripper of -1.02 was the first thing a trained ACT returned).
 
 Observation mapping, as LeRobot's LIBERO env and its ``LiberoProcessorStep`` build it
 (``src/lerobot/envs/libero.py``, ``src/lerobot/processor/env_processor.py``)::
@@ -23,7 +30,7 @@ Usage::
     policy = LeRobotPolicy("outputs/train/smolvla_libero/checkpoints/last/pretrained_model")
     policy.infer(obs)["actions"]   # (1, 7), or (H, 7) with chunk=True
 
-Needs LeRobot (``pip install lerobot``, Python >= 3.12) and torch.
+Needs LeRobot (``pip install lerobot``; 0.4.4 is the newest for Python 3.11) and torch.
 """
 
 from __future__ import annotations
@@ -36,7 +43,7 @@ import numpy as np
 from glovla import constants as K
 from glovla.constants import ACTION_DIM
 from glovla.extras import require
-from glovla.policies.base import BasePolicy, check_actions
+from glovla.policies.base import BasePolicy, check_actions, clip_to_action_range
 
 #: LeRobot's LIBERO camera names (``camera_name_mapping`` of ``LiberoEnv``)
 DEFAULT_IMAGE_KEYS = {K.IMAGE: "observation.images.image", K.WRIST_IMAGE: "observation.images.image2"}
@@ -123,7 +130,7 @@ class LeRobotPolicy(BasePolicy):
         a = a[0] if a.ndim == 3 else a
         if a.ndim != 2 or a.shape[-1] < ACTION_DIM:
             raise ValueError(f"{self._who} returned actions of shape {a.shape}; expected (H, >= {ACTION_DIM})")
-        return {"actions": check_actions(a[:, :ACTION_DIM], who=self._who)}
+        return {"actions": clip_to_action_range(check_actions(a[:, :ACTION_DIM], who=self._who))}
 
     def reset(self) -> None:
         """Clear the policy's action queue and any temporal state."""

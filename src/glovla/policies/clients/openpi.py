@@ -35,7 +35,7 @@ import numpy as np
 from glovla import constants as K
 from glovla.constants import ACTION_DIM
 from glovla.extras import require
-from glovla.policies.base import BasePolicy, check_actions
+from glovla.policies.base import BasePolicy, check_actions, clip_to_action_range
 from glovla.policies.clients import PolicyConnectionError, RemotePolicyError, backoff_delay, check_retry_args
 
 logger = logging.getLogger(__name__)
@@ -102,7 +102,8 @@ def from_openpi_obs(obs: dict) -> dict[str, Any]:
 
 
 def actions_from_reply(reply: Any, who: str, expect_horizon: int | None = None) -> np.ndarray:
-    """The ``actions`` of a server reply as (H, 7) float64: first 7 dims, checked finite."""
+    """The ``actions`` of a server reply as (H, 7) float64: first 7 dims, checked finite, clipped
+    to [-1, 1] (:func:`~glovla.policies.base.clip_to_action_range`)."""
     if not isinstance(reply, dict) or "actions" not in reply:
         keys = sorted(reply) if isinstance(reply, dict) else type(reply).__name__
         raise ValueError(f"{who} replied without 'actions' (got {keys})")
@@ -112,7 +113,7 @@ def actions_from_reply(reply: Any, who: str, expect_horizon: int | None = None) 
     if a.ndim != 2 or a.shape[1] < ACTION_DIM or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"{who} returned actions of shape {a.shape} dtype {a.dtype}; "
                          f"expected (H, D) numbers with D >= {ACTION_DIM}")
-    a = check_actions(a[:, :ACTION_DIM], who=who)
+    a = clip_to_action_range(check_actions(a[:, :ACTION_DIM], who=who))
     if expect_horizon is not None and a.shape[0] != expect_horizon:
         raise ValueError(f"{who} returned a chunk of {a.shape[0]} actions; expected horizon {expect_horizon}")
     return a
