@@ -130,3 +130,12 @@ def test_rollout_in_a_users_scene_file(tmp_path, capsys):
                  "--image-size", "32", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["scene"] == path and rec["suite"] == "libero_challenge" and rec["success"] is True
+
+
+def test_an_episode_names_its_task_s_suite_in_the_clean_scene_and_the_scene_s_elsewhere():
+    from glovla.scenes import episode_suite
+
+    assert episode_suite("ketchup", None) == episode_suite("ketchup", "clean") == "libero_object"
+    assert episode_suite("ketchup+bbq_sauce", "clean") == "libero_object_pairs"  # the key a resumed eval finds
+    assert episode_suite("ketchup", "clutter-3") == "libero_challenge"
+    assert episode_suite("ketchup+bbq_sauce", "clutter-3") == "libero_challenge"

@@ -110,6 +110,14 @@ def suite_of(scene) -> str:
     return "libero_object" if is_clean(scene) else _find(scene)[0]
 
 
+def episode_suite(task, scene) -> str:
+    """The suite an episode's record names: the task's own (``libero_object``,
+    ``libero_object_pairs``) in the clean scene, else the scene's (:func:`suite_of`)."""
+    from glovla.sim import get_task
+
+    return get_task(task).suite if is_clean(scene) else suite_of(scene)
+
+
 def simulator(config: SimConfig | None = None) -> LiberoSim:
     """A :class:`~glovla.sim.LiberoSim` whose ``reset(..., scene=...)`` accepts scene ids."""
     return LiberoSim(config, scenes=resolve)

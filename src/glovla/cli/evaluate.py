@@ -123,13 +123,14 @@ def cmd_eval(args) -> int:
     if args.json:
         print_json(summary)
         return EXIT_EPISODE_ERRORS if errs else 0
-    print(f"{'method':<8} {'scene':<15} {'task':<18} {'success (mean±std over runs)':>30} "
+    tw = max([18] + [len(r["task"]) for r in summary["rows"]])  # the task column fits a pair's name
+    print(f"{'method':<8} {'scene':<15} {'task':<{tw}} {'success (mean±std over runs)':>30} "
           f"{'episodes':>9} {'errors':>7} {'queries/ep':>11} {'policy s/ep':>12} {'wall s/ep':>10}")
     fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
     for r in summary["rows"]:
         sd = f" ± {r['success_std']:.1f}" if r["success_std"] is not None else ""
         ms = f"{r['success_mean']:.1f}{sd}" if r["success_mean"] is not None else "-"
-        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<18} {ms:>30} {r['episodes']:>9} "
+        print(f"{r['method']:<8} {r['scene'] or 'clean':<15} {r['task']:<{tw}} {ms:>30} {r['episodes']:>9} "
               f"{r['errors']:>7} {fmt(r['queries_per_episode'], '.1f'):>11} {fmt(r['policy_time_s'], '.2f'):>12} "
               f"{fmt(r['wall_s'], '.1f'):>10}")
     if errs:

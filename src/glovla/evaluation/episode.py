@@ -34,9 +34,8 @@ from glovla.localization import make_localizer
 from glovla.localization.base import DEFAULT_LOCALIZER, apply_estimate
 from glovla.policies.base import Policy
 from glovla.policies.wrappers import TimedPolicy
-from glovla.scenes import suite_of
+from glovla.scenes import episode_suite
 from glovla.sim import LiberoSim, get_task
-from glovla.sim.scene import is_clean
 
 
 @dataclass(frozen=True)
@@ -116,9 +115,10 @@ def check_policies(method: str, policies: dict[str, Policy]) -> None:
 
 class ContactCounter:
     """The collision metric of a record (``contacts``): control steps in which the robot or a
-    target (every target of a multi-object task) touches another object (the basket and the floor do not count) in a way it did not at
-    the episode's start (objects that start in contact stay out of it), the objects touched, and
-    the steps per controller mode (``app``/``grasp``/``trans``/``place``; FullVLA: ``full``)."""
+    target (every target of a multi-object task) touches another object (the basket and the
+    floor do not count) in a way it did not at the episode's start (objects that start in
+    contact stay out of it), the objects touched, and the steps per controller mode
+    (``app``/``grasp``/``trans``/``place``; FullVLA: ``full``)."""
 
     def __init__(self, sim: LiberoSim, targets: str | tuple[str, ...], basket_name: str):
         targets = (targets,) if isinstance(targets, str) else tuple(targets)
@@ -175,7 +175,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
     task = get_task(task)
     timed = {k: TimedPolicy(p) for k, p in policies.items()}
     max_steps = config.max_steps or task.suite_spec.max_steps
-    record = EpisodeRecord(suite=task.suite if is_clean(scene) else suite_of(scene), scene=scene,
+    record = EpisodeRecord(suite=episode_suite(task, scene), scene=scene,
                            task=task.short_name, init_index=int(init_index), seed=int(seed),
                            method=config.method, policy_id=policy_id)
     frames = []

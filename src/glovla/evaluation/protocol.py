@@ -27,7 +27,7 @@ from glovla.io import JsonlStore
 from glovla.localization import make_localizer
 from glovla.localization.base import DEFAULT_LOCALIZER
 from glovla.parallel import rss_mb, run_jobs, worker_state
-from glovla.scenes import is_scene_file, suite_of
+from glovla.scenes import episode_suite, is_scene_file
 from glovla.sim import get_task
 from glovla.sim.render import DEFAULT_PROFILE, PIXEL_CLASS
 from glovla.sim.render import profile as render_profile_of
@@ -192,7 +192,7 @@ def eval_job(job: dict) -> dict:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))
     except Exception as exc:  # a policy that cannot be built is an error record, not a crash
-        return EpisodeRecord(suite=suite_of(job["scene"]), scene=job["scene"], task=job["task"],
+        return EpisodeRecord(suite=episode_suite(job["task"], job["scene"]), scene=job["scene"], task=job["task"],
                              init_index=job["init_index"], seed=job["seed"], method=job["method"],
                              policy_id=job["policy_id"], error=f"{type(exc).__name__}: {exc}",
                              run=job["run"], image_size=job["image_size"]).to_dict()
@@ -267,10 +267,11 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
         if videos and int(j["init_index"]) < videos and (video_tasks is None or j["task"] in video_tasks):
             j["video"], j["out_dir"] = video_path(j, video_format), str(Path(out_dir))
 
-    suites = {s: suite_of(s) for s in {j["scene"] for j in jobs}}  # once per scene, not per job
+    suites = {(j["task"], j["scene"]): episode_suite(j["task"], j["scene"])  # once per (task, scene)
+              for j in jobs}
 
-    def key(j):
-        return (suites[j["scene"]], j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
+    def key(j):  # as episode_key reads a record
+        return (suites[j["task"], j["scene"]], j["scene"], j["task"], j["init_index"], j["method"], j["policy_id"])
 
     def pixels(profile):  # records from before render profiles were made with robosuite's renderer
         return PIXEL_CLASS[profile or "reference"]

@@ -92,7 +92,8 @@ class TaskSpec:
     def grasp_instruction_for(self, object_name: str) -> str:
         """ell_g for one of the targets: ``pick up the <its category>``."""
         if object_name not in self.targets:
-            raise UnknownNameError(f"{object_name!r} is not a target of {self.short_name}; targets: {list(self.targets)}")
+            raise UnknownNameError(f"{object_name!r} is not a target of {self.short_name}; "
+                                   f"targets: {list(self.targets)}")
         return f"pick up the {object_category(object_name).replace('_', ' ')}"
 
     def bddl(self, source: str) -> str:
