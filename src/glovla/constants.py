@@ -5,6 +5,7 @@ Per-suite values live in one table (:data:`SUITES`), never in ``if`` chains.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from glovla.errors import UnknownNameError
@@ -89,29 +90,22 @@ class SuiteSpec:
     num_init_states: int
 
 
+_LIBERO_OBJECT = SuiteSpec(
+    name="libero_object",
+    bddl_folder="libero_object",
+    init_folder="libero_object",
+    max_steps=280,
+    warmup_steps=10,
+    warmup_action=(0.0,) * 6 + (-1.0,),
+    control_hz=20,
+    num_init_states=50,
+)
+
 SUITES: dict[str, SuiteSpec] = {
-    "libero_object": SuiteSpec(
-        name="libero_object",
-        bddl_folder="libero_object",
-        init_folder="libero_object",
-        max_steps=280,
-        warmup_steps=10,
-        warmup_action=(0.0,) * 6 + (-1.0,),
-        control_hz=20,
-        num_init_states=50,
-    ),
+    "libero_object": _LIBERO_OBJECT,
     # Two-object tasks on LIBERO-Object's scenes (glovla.sim.tasks): LIBERO-Object's files and
     # settings, with LIBERO-10's step limit (its two-object basket tasks are official there).
-    "libero_object_pairs": SuiteSpec(
-        name="libero_object_pairs",
-        bddl_folder="libero_object",
-        init_folder="libero_object",
-        max_steps=520,
-        warmup_steps=10,
-        warmup_action=(0.0,) * 6 + (-1.0,),
-        control_hz=20,
-        num_init_states=50,
-    ),
+    "libero_object_pairs": dataclasses.replace(_LIBERO_OBJECT, name="libero_object_pairs", max_steps=520),
 }
 
 
