@@ -1,5 +1,7 @@
-"""Transport controller (paper Sec. III-C, Eqs. 7-9) and hybrid switching policy (Sec. III-D, Eqs. 10-11)."""
+"""Transport controller (paper Sec. III-C, Eqs. 7-9), hybrid switching policy (Sec. III-D, Eqs. 10-11)
+and its sequence over the targets of a multi-object task."""
 
+from glovla.control.sequence import SequencedHybrid
 from glovla.control.switching import HybridPolicy, Mode
 from glovla.control.transport import (
     TransportConfig,
@@ -13,6 +15,7 @@ from glovla.control.transport import (
 __all__ = [
     "HybridPolicy",
     "Mode",
+    "SequencedHybrid",
     "TransportConfig",
     "controller_action",
     "coverage_bound",
