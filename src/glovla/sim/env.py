@@ -310,8 +310,8 @@ class LiberoSim:
         if not self.config.duplicate_forward:
             _ForwardOnce.install(inner)
         self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
-        self._basket_box = BodyBox(inner.sim.model, inner.obj_body_id[task.basket_name])
         self._boxes = {name: BodyBox(inner.sim.model, body) for name, body in inner.obj_body_id.items()}
+        self._basket_box = self._boxes[task.basket_name]
         goal = {atom[1]: atom for atom in inner.parsed_problem["goal_state"] if len(atom) == 3}
         missing = [o for o in task.targets if o not in goal]
         if missing:
