@@ -1,9 +1,10 @@
 """Resident memory of one simulator process across scene builds (what an evaluation worker holds).
 
-    python benchmarks/worker_memory.py [--scenes N] [--image-size 64]
+    python benchmarks/worker_memory.py [--scenes N] [--image-size 64] [--render-profile faithful]
 
-Builds a sequence of (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of
-several tasks, then clean again), renders both cameras once in each, and prints the process's
+Imports torch first (an evaluation worker holds a policy: ~190 MiB), then builds a sequence of
+(task, scene) pairs the way a worker meets them (clean, easy, hard scenes of several tasks, then
+clean again), renders both cameras once in each, and prints the process's
 resident memory after each build and how many MuJoCo simulators are still alive (1 = every old
 one was freed). Nothing here asserts; the simulator tests check that old simulators are freed.
 """
@@ -19,23 +20,39 @@ PAIRS = [("alphabet_soup", None), ("alphabet_soup", "visual-shift-3"), ("alphabe
          ("tomato_sauce", "hard-03"), ("milk", "hard-05"), ("ketchup", "hard-07"), ("alphabet_soup", None)]
 
 
+def _model_sizes(sim) -> None:
+    import mujoco
+
+    m = sim.raw_env.env.sim.model._model
+    meshes = m.mesh_vert.nbytes + m.mesh_normal.nbytes + m.mesh_face.nbytes + m.mesh_texcoord.nbytes
+    print(f"  first model: {mujoco.mj_sizeModel(m) / 2**20:.0f} MiB, of which textures "
+          f"{m.tex_data.nbytes / 2**20:.0f} MiB (largest {int(max(m.tex_width))} px) and meshes "
+          f"{meshes / 2**20:.0f} MiB")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenes", type=int, default=len(PAIRS), help=f"builds (up to {len(PAIRS)})")
     ap.add_argument("--image-size", type=int, default=64)
+    ap.add_argument("--render-profile", default="faithful",
+                    help="reference = textures as LIBERO ships them; the others cap them (glovla.sim.textures)")
     args = ap.parse_args()
+
+    import torch  # noqa: F401 - resident like a worker's policy
 
     from glovla.parallel import rss_mb
     from glovla.scenes import simulator
     from glovla.sim import SimConfig
 
-    print(f"start: {rss_mb():.0f} MiB resident")
-    sim = simulator(SimConfig(image_size=args.image_size))
+    print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}")
+    sim = simulator(SimConfig(image_size=args.image_size, render_profile=args.render_profile))
     alive = []
     peak = 0.0
     for task, scene in PAIRS[:args.scenes]:
         sim.reset(task, 0, scene=scene)
         sim.observe(pixels=True)
+        if len(alive) == 0:
+            _model_sizes(sim)
         alive.append(weakref.ref(sim.raw_env.env.sim))
         gc.collect()
         rss = rss_mb()

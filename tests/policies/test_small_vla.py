@@ -131,6 +131,10 @@ def test_resumed_training_equals_an_uninterrupted_run(dataset, tmp_path):
     assert first["steps"] == 3
     second = train([dataset], tmp_path / "b", cfg, progress=False)
     assert second["resumed_from"] == 3
+    # the time per step is over the whole training, both runs (elapsed time is carried over)
+    assert second["s_per_step"] == pytest.approx(second["train_s"] / 8, abs=0.05)
+    again = train([dataset], tmp_path / "b", cfg, progress=False)  # nothing left to train
+    assert again["resumed_from"] == 8 and again["s_per_step"] == pytest.approx(second["s_per_step"], abs=0.05)
     ma, _ = load_checkpoint(tmp_path / "a")
     mb, _ = load_checkpoint(tmp_path / "b")
     for k, v in ma.state_dict().items():

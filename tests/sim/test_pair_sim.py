@@ -65,3 +65,28 @@ def test_glovla_sequences_two_stages_with_oracle_local_policies(sim):
     # the place handoffs aim at the two basket slots, 0.10 m apart along y
     trans = [h["target"] for h in r["handoffs"] if h["mode"] == "trans"]
     assert trans[1][1] - trans[0][1] == pytest.approx(K.BASKET_SLOT_SPACING_M, abs=0.01)
+
+
+def test_a_pair_demo_is_cut_into_one_grasp_and_one_place_clip_per_target(tmp_path):
+    import h5py
+
+    from glovla.expert.rollout import generate_demos
+    from glovla.extraction.dataset import extract
+    from glovla.policies.vla.data import load_episodes
+
+    path, _ = generate_demos(PAIR, 1, tmp_path / "demos", image_size=32, seed=0, progress=False)
+    m = extract([path], tmp_path / "clips", progress=False)
+    rows = m["demos"]
+    assert [r["target"] for r in rows] == ["cream_cheese_1", "alphabet_soup_1"] and all(r["retained"] for r in rows)
+    (a0, b0), (a1, b1) = rows[0]["segment"], rows[1]["segment"]
+    assert a0 == 0 and b0 == a1 and a1 < b1
+    for r in rows:  # each clip lies inside its own target's segment
+        a, b = r["segment"]
+        assert a <= r["t_g0"] < r["t_g1"] <= r["t_p0"] < r["t_p1"] <= b
+    with h5py.File(tmp_path / "clips/grasp_clips.hdf5", "r") as f:
+        assert [f[f"data/demo_{i}"].attrs["instruction"] for i in range(2)] == \
+            ["pick up the cream cheese", "pick up the alphabet soup"]
+        # the second grasp starts where the first object's place ended: the hand comes from the basket
+        assert f["data/demo_1"].attrs["t0"] >= rows[0]["t_p1"]
+    ep = load_episodes([path])  # a FullVLA trains on the whole pair demo, with the pair's instruction
+    assert ep.instructions == ["put both the cream cheese box and the alphabet soup in the basket"]

@@ -13,6 +13,11 @@ recovered by loading each state into the simulator). Applies the rules of
 - ``manifest.json``: every source demo's indices, clip lengths, retention and reason, and a summary
   (retained fraction, clip-length statistics per task).
 
+A demo of a multi-object task (``obs/target_index``) is cut into one segment per target
+(:func:`demo_segments`) and each segment is treated as a demo of its own: a manifest row is then
+one segment (with ``target`` and ``segment`` = [start, stop) in demo steps), ``retained`` and
+``retained_fraction`` count segments, and a grasp clip's instruction names its target.
+
 All three are written atomically.
 """
 
@@ -42,14 +47,9 @@ def _finite(path, demo, key, arr):
     return arr
 
 
-def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
-    """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
-    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3);
-    and object_z (T,), m, the object's height per step (for the grasp duration of
-    :mod:`glovla.control.budgets`).
-
-    Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
-    """
+def _full_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
+    """Per-step arrays of one demo: eef_pos (T,3), gripper_action (T,), finger_qpos (T,2),
+    object_center (T,3), basket_center (T,3), m, and target_index (T,) int or None."""
     path = f.filename
     if name not in f["data"]:
         raise DemoFileError(f"{path}: {name}: no such demo")
@@ -75,6 +75,15 @@ def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str,
         eef = get("ee_states")[:, :3]
     fingers = get("gripper_states")
     obj, bas = get("object_center"), get("basket_center")
+    target_index = None
+    if task.multi:
+        if "target_index" not in obs or obj is None:
+            raise DemoFileError(f"{path}: {name}/obs/target_index: missing key (a demo of the multi-object task "
+                                f"{task.short_name} needs obs/target_index and obs/object_center to be cut per target)")
+        target_index = get("target_index").astype(np.int64)
+        if target_index.min() < 0 or target_index.max() >= len(task.targets) or np.any(np.diff(target_index) < 0):
+            raise DemoFileError(f"{path}: {name}/obs/target_index: values must run 0 .. {len(task.targets) - 1} "
+                                f"in order, got {np.unique(target_index).tolist()}")
     if obj is None or bas is None or eef is None or fingers is None:
         if "states" not in g:
             raise DemoFileError(f"{path}: {name}/states: missing key (needed to recover the object and basket "
@@ -93,11 +102,51 @@ def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str,
         bas = rec["basket_center"] if bas is None else bas
     if fingers.ndim != 2 or fingers.shape[1] != 2:
         raise DemoFileError(f"{path}: {name}/obs/gripper_states: shape {fingers.shape}, expected (T, 2)")
-    # c_o is the object's resting center, taken at the demo's first step: with the per-step center
-    # the end effector, holding the object, would never leave R_o and Eq. 5's exit would never come.
-    # The basket does not move, so its per-step center is kept.
     return {"eef_pos": eef, "gripper_action": actions[:, 6], "finger_qpos": fingers,
-            "object_center": obj[0], "basket_center": bas, "object_z": obj[:, 2]}
+            "object_center": obj, "basket_center": bas, "target_index": target_index}
+
+
+def _rule_inputs(full: dict, sl: slice) -> dict[str, np.ndarray]:
+    # c_o is the object's resting center, taken at the first step: with the per-step center the
+    # end effector, holding the object, would never leave R_o and Eq. 5's exit would never come.
+    # The basket does not move, so its per-step center is kept.
+    obj = full["object_center"][sl]
+    return {"eef_pos": full["eef_pos"][sl], "gripper_action": full["gripper_action"][sl],
+            "finger_qpos": full["finger_qpos"][sl], "object_center": obj[0],
+            "basket_center": full["basket_center"][sl], "object_z": obj[:, 2]}
+
+
+def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
+    """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
+    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3);
+    and object_z (T,), m, the object's height per step (for the grasp duration of
+    :mod:`glovla.control.budgets`).
+
+    Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
+    A multi-object demo is cut per target by :func:`demo_segments` instead.
+    """
+    full = _full_signals(f, name, task, sim)
+    return _rule_inputs(full, slice(0, len(full["eef_pos"])))
+
+
+def demo_segments(f: h5py.File, name: str, task: TaskSpec, sim=None) -> list[tuple[int, slice, dict]]:
+    """``[(k, steps, signals), ...]``: one pick-and-place per target of the task, in order.
+
+    A single-object demo is one segment, the whole demo (``k = 0``). A multi-object demo is cut
+    where ``obs/target_index`` changes: segment ``k`` runs from the step its target became the
+    current one to the step before the next did, and its signals (as :func:`demo_signals`, with
+    c_o target ``k``'s center at the segment's first step) feed the rules of Sec. III-B as if the
+    segment were a demo of its own; so its clips show what a single-object demo never does, e.g.
+    a hand coming from the basket, or a release beside an object already in it.
+    """
+    full = _full_signals(f, name, task, sim)
+    T = len(full["eef_pos"])
+    ti = full["target_index"]
+    if ti is None:
+        return [(0, slice(0, T), _rule_inputs(full, slice(0, T)))]
+    starts = [0, *(np.flatnonzero(np.diff(ti)) + 1).tolist()]
+    stops = [*starts[1:], T]
+    return [(int(ti[a]), slice(a, b), _rule_inputs(full, slice(a, b))) for a, b in zip(starts, stops)]
 
 
 def _copy_slice(src: h5py.Group, dst: h5py.Group, sl: slice) -> int:
@@ -136,6 +185,45 @@ def _stats(lengths: list[int]) -> dict:
             "max": int(max(lengths))}
 
 
+def _cut(f, path, name: str, task: TaskSpec, k: int, seg: slice, sig: dict, config: ExtractionConfig,
+         dst: dict, counts: dict, totals: dict) -> dict:
+    """Apply the rules to one segment (a whole single-object demo, or one target's part of a
+    multi-object demo), write its clips and return its manifest row (indices in demo steps)."""
+    object_z = sig.pop("object_z")
+    idx = extract_clip_indices(**sig, config=config)
+    row = {"file": str(path), "demo": name, "task": task.short_name,
+           **{key: (v + seg.start if key.startswith("t_") and v is not None else v)
+              for key, v in idx.to_dict().items()},
+           "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None,
+           "grasp_steps": None, "place_steps": None}
+    if task.multi:
+        row.update(target=task.targets[k], segment=[int(seg.start), int(seg.stop)])
+    if not idx.retained:
+        return row
+    # the expert's time in each local mode (glovla.control.budgets)
+    row["grasp_steps"] = grasp_duration(object_z, idx.t_g0, LIFT_MARGIN)
+    row["place_steps"] = place_duration(idx.T, idx.t_p0)
+    grasp_instruction = task.grasp_instruction_for(task.targets[k]) if task.multi else task.grasp_instruction
+    for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
+        sl = slice(seg.start + sl.start, seg.start + sl.stop)
+        clip = f"demo_{counts[ph]}"
+        g = dst[ph].create_group(clip)
+        n = _copy_slice(f["data"][name], g, sl)
+        instr = grasp_instruction if ph == "grasp" else task.place_instruction
+        g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
+                        "task": task.short_name, "source_file": str(path),
+                        "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
+        if task.multi:
+            g.attrs["target"] = task.targets[k]
+        if "init_index" in f["data"][name].attrs:  # lets training hold init states out
+            g.attrs["init_index"] = int(f["data"][name].attrs["init_index"])
+        counts[ph] += 1
+        totals[ph] += n
+        row[f"{ph}_len"] = n
+        row[f"{ph}_clip"] = clip
+    return row
+
+
 def extract(demo_files, out_dir, config: ExtractionConfig | None = None, sim=None, progress: bool = True) -> dict:
     """Extract grasp and place clips from ``demo_files`` into ``out_dir``; returns the manifest."""
     config = config or ExtractionConfig()
@@ -168,31 +256,8 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
                                    if k in f["data"].attrs}
                 names = demo_names(f)
                 for name in tqdm(names, desc=f"extract {Path(path).name}", unit="demo", disable=not progress):
-                    sig = demo_signals(f, name, task, sim=sim)
-                    object_z = sig.pop("object_z")
-                    idx = extract_clip_indices(**sig, config=config)
-                    row = {"file": str(path), "demo": name, "task": task.short_name, **idx.to_dict(),
-                           "grasp_len": None, "place_len": None, "grasp_clip": None, "place_clip": None,
-                           "grasp_steps": None, "place_steps": None}
-                    if idx.retained:  # the expert's time in each local mode (glovla.control.budgets)
-                        row["grasp_steps"] = grasp_duration(object_z, idx.t_g0, LIFT_MARGIN)
-                        row["place_steps"] = place_duration(idx.T, idx.t_p0)
-                    if idx.retained:
-                        for ph, sl in (("grasp", idx.grasp_slice), ("place", idx.place_slice)):
-                            clip = f"demo_{counts[ph]}"
-                            g = dst[ph].create_group(clip)
-                            n = _copy_slice(f["data"][name], g, sl)
-                            instr = task.grasp_instruction if ph == "grasp" else task.place_instruction
-                            g.attrs.update({"num_samples": n, "phase": ph, "instruction": instr,
-                                            "task": task.short_name, "source_file": str(path),
-                                            "source_demo": name, "t0": int(sl.start), "t1": int(sl.stop)})
-                            if "init_index" in f["data"][name].attrs:  # lets training hold init states out
-                                g.attrs["init_index"] = int(f["data"][name].attrs["init_index"])
-                            counts[ph] += 1
-                            totals[ph] += n
-                            row[f"{ph}_len"] = n
-                            row[f"{ph}_clip"] = clip
-                    rows.append(row)
+                    for k, seg, sig in demo_segments(f, name, task, sim=sim):
+                        rows.append(_cut(f, path, name, task, k, seg, sig, config, dst, counts, totals))
         for ph, fh in (("grasp", fg), ("place", fp)):
             d = fh["data"]
             d.attrs["total"] = totals[ph]
@@ -210,7 +275,8 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
         tr = [r for r in rows if r["task"] == t]
         kept = [r for r in tr if r["retained"]]
         per_task[t] = {
-            "demos": len(tr),
+            "demos": len({(r["file"], r["demo"]) for r in tr}),
+            **({"segments": len(tr)} if "target" in tr[0] else {}),
             "retained": len(kept),
             "retained_fraction": len(kept) / len(tr),
             "grasp_len": _stats([r["grasp_len"] for r in kept]),
@@ -224,7 +290,8 @@ def _extract_into(demo_files, out_dir: Path, config: ExtractionConfig, sim, prog
         "config": {"r_o": config.r_o, "r_b": config.r_b, "place_tail": config.place_tail},
         "outputs": {ph: str(p) for ph, p in outputs.items()},
         "summary": {
-            "demos": len(rows),
+            "demos": len({(r["file"], r["demo"]) for r in rows}),
+            "segments": len(rows),
             "retained": len(kept),
             "retained_fraction": (len(kept) / len(rows)) if rows else math.nan,
             "grasp_len": _stats([r["grasp_len"] for r in kept]),

@@ -34,6 +34,7 @@ from glovla.sim.render import DEFAULT_PROFILE, FrameRenderer
 from glovla.sim.render import profile as render_profile
 from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
 from glovla.sim.tasks import TaskSpec, get_task
+from glovla.sim.textures import default_cache_dir, texture_cap
 
 
 class InvalidActionError(ValueError):
@@ -290,14 +291,16 @@ class LiberoSim:
             # their resting poses (which bind() records) are the same in every build.
             np.random.seed(zlib.crc32(scene.bddl_name.encode()))
         size = int(self.config.image_size)
-        self._env = OffScreenRenderEnv(
-            bddl_file_name=bddl,
-            camera_heights=size,
-            camera_widths=size,
-            use_camera_obs=False,  # never render inside step(); observe(pixels=True) renders
-            hard_reset=False,  # reuse the MuJoCo model across episodes
-            camera_names=[self.config.agentview_camera, self.config.wrist_camera],
-        )
+        cap = render_profile(self.config.render_profile).max_texture_px
+        with texture_cap(cap, default_cache_dir()):  # the profile's texture size (glovla.sim.textures)
+            self._env = OffScreenRenderEnv(
+                bddl_file_name=bddl,
+                camera_heights=size,
+                camera_widths=size,
+                use_camera_obs=False,  # never render inside step(); observe(pixels=True) renders
+                hard_reset=False,  # reuse the MuJoCo model across episodes
+                camera_names=[self.config.agentview_camera, self.config.wrist_camera],
+            )
         _register_close_at_exit()
         self._env.reset()
         inner = self._env.env

@@ -28,11 +28,15 @@ Profiles (``SimConfig(render_profile=...)``):
 profile       culling  MSAA    textures  pixels
 ============  =======  ======  ========  ========================================================
 reference     no       model   model     robosuite's ``MjSim.render``, unchanged
-faithful      yes      model   model     identical to ``reference`` (checked by the simulator tests)
-fast          yes      off     model     differ at edges; measured by ``benchmarks/render_cost.py``
-upstream      yes      model   linear    MuJoCo 3.3.2's frames, i.e. LIBERO's reference stack's
-                                         (checked against a 3.3.2 frame by the simulator tests)
+faithful      yes      model   capped    ``reference``'s to within 2 levels (the texture cap:
+                                         culling alone is bit-identical; simulator tests check both)
+fast          yes      off     capped    differ at edges; measured by ``benchmarks/render_cost.py``
+upstream      yes      model   linear,   MuJoCo 3.3.2's frames, i.e. LIBERO's reference stack's
+                               capped    (checked against a 3.3.2 frame by the simulator tests)
 ============  =======  ======  ========  ========================================================
+
+"capped": the model is built with 2D textures of at most :data:`TEXTURE_CAP_PX` px (only the
+basket's 4096 px scan is larger), which saves ~135 MB per worker (:mod:`glovla.sim.textures`).
 
 ``faithful`` is the default, and the look our demos and policies were made with. ``upstream``
 is for policies trained on LIBERO's own data (``glovla eval`` picks it for remote policies).
@@ -56,24 +60,31 @@ class RenderProfile:
         msaa: keep the model's multisample count (``vis.quality.offsamples``); ``False`` = none.
         linear_textures: take every texture as linear colour, as MuJoCo <= 3.3.2 did (no effect
             on a MuJoCo without texture colour spaces).
+        max_texture_px: build the model with 2D textures shrunk to this size, px
+            (:mod:`glovla.sim.textures`); ``None`` = as LIBERO ships them.
     """
 
     cull: bool
     msaa: bool
     linear_textures: bool = False
+    max_texture_px: int | None = None
 
+
+#: px: the texture cap of the profiles that use one (frames within 2 levels, glovla.sim.textures)
+TEXTURE_CAP_PX = 2048
 
 PROFILES: dict[str, RenderProfile] = {
     "reference": RenderProfile(cull=False, msaa=True),
-    "faithful": RenderProfile(cull=True, msaa=True),
-    "fast": RenderProfile(cull=True, msaa=False),
-    "upstream": RenderProfile(cull=True, msaa=True, linear_textures=True),
+    "faithful": RenderProfile(cull=True, msaa=True, max_texture_px=TEXTURE_CAP_PX),
+    "fast": RenderProfile(cull=True, msaa=False, max_texture_px=TEXTURE_CAP_PX),
+    "upstream": RenderProfile(cull=True, msaa=True, linear_textures=True, max_texture_px=TEXTURE_CAP_PX),
 }
 DEFAULT_PROFILE = "faithful"
 #: the profile for policies trained on images of LIBERO's reference stack (MuJoCo 3.3.2)
 UPSTREAM_PROFILE = "upstream"
-#: Profiles whose frames are the same bit for bit share a class; records made under one class
-#: are never mixed with another's.
+#: Profiles whose frames agree share a class (``reference`` and ``faithful``: the same geoms drawn,
+#: bit for bit on one model; the texture cap keeps them within 2 levels); records made under one
+#: class are never mixed with another's.
 PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast", "upstream": "upstream"}
 
 #: Bounding spheres are inflated by this factor plus :data:`CULL_SLACK_M` before the test, so

@@ -239,7 +239,7 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
     return {"out": str(out), "steps": done, "resumed_from": start, "samples": len(ep),
             "held_out_init_states": held_out, "params": n_params,
             "instructions": ep.instructions, "load_s": round(load_s, 1), "train_s": round(elapsed, 1),
-            "s_per_step": round(elapsed / max(1, done - start), 4),
+            "s_per_step": round(elapsed / max(1, done), 4),  # elapsed_s counts every run of a resumed one
             "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
             "loss_png": str(out / "loss.png")}
 
