@@ -8,7 +8,8 @@ One simulator per profile (``reference`` = robosuite's own renderer, ``faithful`
 renders both cameras, timed per frame and interleaved so load changes hit all profiles alike.
 Prints ms per frame (median over frames) for each profile and camera, the ratio to
 ``reference``, a physics-only step for scale, how many geoms culling dropped, and how far each
-profile's pixels are from the reference's (``faithful`` must be 0). Nothing here asserts on time.
+profile's pixels are from the reference's (``faithful``: at most 2 levels, from its texture cap,
+``glovla.sim.textures``; its culling alone changes none). Nothing here asserts on time.
 
 An earlier finding this rests on: the buffer size does not matter (robosuite's 640 x 480 buffer
 and a 64 x 64 one cost the same per frame, identical pixels); the ~300 k mesh triangles do.

@@ -16,11 +16,13 @@ rate: chunks of H = 10 actions, n_act = 8 executed, re-query):
 - ``glovla``: our hybrid policy (the transport controller needs no pixels at all).
 
 Both of ours use the default (faithful) rendering profile. Before timing, the reference loop's
-first frames are checked to equal ours pixel for pixel. All three run in this process (each
-simulator built before timing), so the ratios compare loops, not start-up. Then GloVLA runs
-through ``glovla.evaluation.protocol.evaluate`` with 1 and with 2 worker processes (each builds
-its own simulator: start-up included) for the speed-up; ``--worker-scenes`` sets how many
-scenes that plan spans. Prints ratios; asserts nothing about time. Policies default to the shipped small VLAs.
+first frames are checked to equal ours to within the texture cap's tolerance
+(``glovla.sim.textures``: 2 levels; the reference loop builds LIBERO's textures as shipped). All
+three run in this process (each simulator built before timing), so the ratios compare loops, not
+start-up. Then GloVLA runs through ``glovla.evaluation.protocol.evaluate`` with 1 and with 2 worker
+processes (each builds its own simulator: start-up included) for the speed-up; ``--worker-scenes``
+sets how many scenes that plan spans. Prints ratios; asserts nothing about time. Policies default
+to the shipped small VLAs.
 """
 
 from __future__ import annotations
@@ -56,14 +58,18 @@ def reference_loop_simulator(size: int):
 
 
 def check_reference_frames(ref, sim) -> None:
-    """robosuite's camera observations, rotated as the examples do, must be our frames."""
+    """robosuite's camera observations, rotated as the examples do, must be our frames (to within
+    the texture cap's tolerance)."""
     from glovla import constants as K
+    from glovla.sim.textures import CAP_TOLERANCE_LEVELS
 
     obs = ref.raw_env.env._get_observations(force_update=True)
     ours = sim.observe(pixels=True)
     for key, cam in ((K.IMAGE, "agentview_image"), (K.WRIST_IMAGE, "robot0_eye_in_hand_image")):
-        if not np.array_equal(obs[cam][::-1, ::-1], ours[key]):
-            raise SystemExit(f"reference loop's {cam} differs from our {key}: the loops would not be comparable")
+        d = np.abs(obs[cam][::-1, ::-1].astype(int) - ours[key].astype(int)).max()
+        if d > CAP_TOLERANCE_LEVELS:
+            raise SystemExit(f"reference loop's {cam} differs from our {key} by {d} levels: "
+                             f"the loops would not be comparable")
 
 
 def reference_episode(sim, task, init_index: int, policy, scene, n_act: int = 8) -> dict:

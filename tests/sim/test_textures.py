@@ -64,7 +64,7 @@ def test_a_capped_build_renders_within_two_levels_of_robosuites_own(sim):
         ref.reset("alphabet_soup", 1)
         assert basket_size(sim) == (2048, 2048) and basket_size(ref) == (4096, 4096)
         diffs = []
-        for t in range(3):
+        for _ in range(3):
             a, b = sim.observe(pixels=True), ref.observe(pixels=True)
             for cam in ("image", "wrist_image"):
                 diffs.append(np.abs(a[cam].astype(int) - b[cam].astype(int)))

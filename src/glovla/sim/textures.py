@@ -30,6 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: levels of 255: the most a frame of a capped build differs from the uncapped build's (measured, see above)
+CAP_TOLERANCE_LEVELS = 2
+
 _TEXTURE_TAG = re.compile(r"<texture\b[^>]*>")
 _FILE_ATTR = re.compile(r'\bfile="([^"]+\.png)"', re.IGNORECASE)
 
