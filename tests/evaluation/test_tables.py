@@ -36,6 +36,16 @@ def test_table1_reports_mean_std_and_difference():
     assert t["header"] == ["task", "FullVLA", "GloVLA", "Δ (points)"]
     assert t["rows"][0] == ["Milk", "70.0 ± 14.1", "95.0 ± 7.1", "+25.0"]
     assert t["rows"][-1] == ["**Average**", "70.0", "95.0", "+25.0"]
+    assert t["title"].startswith("Table I: LIBERO-Object, FullVLA vs GloVLA")
+
+
+def test_table1_names_the_two_object_suite_and_its_pairs():
+    pairs = [{**r, "suite": "libero_object_pairs", "task": "milk+cream_cheese"} for r in _records()]
+    t = table1(pairs)
+    assert t["title"].startswith("Table I: two-object tasks on LIBERO-Object's scenes, FullVLA vs GloVLA")
+    assert t["rows"][0] == ["Milk+Cream Cheese", "70.0 ± 14.1", "95.0 ± 7.1", "+25.0"]
+    both = table1(_records() + pairs)
+    assert "LIBERO-Object and two-object tasks" in both["title"] and len(both["rows"]) == 3
 
 
 def test_cost_table_and_formats():

@@ -74,8 +74,14 @@ def table1(records: list[dict]) -> dict:
     avg = [float(np.mean(v)) if v else None for v in (means[FULLVLA], means[GLOVLA])]
     body.append(["**Average**", _fmt(avg[0], None), _fmt(avg[1], None),
                  f"{avg[1] - avg[0]:+.1f}" if None not in avg else "-"])
-    return {"title": "Table I: LIBERO-Object, FullVLA vs GloVLA (success %, mean ± std over runs)",
+    suites = {get_task(t).suite for t in rows}
+    names = " and ".join(SUITE_TITLES.get(s, s) for s in sorted(suites)) or SUITE_TITLES["libero_object"]
+    return {"title": f"Table I: {names}, FullVLA vs GloVLA (success %, mean ± std over runs)",
             "header": header, "rows": body}
+
+
+#: how Table I names the suites of its tasks
+SUITE_TITLES = {"libero_object": "LIBERO-Object", "libero_object_pairs": "two-object tasks on LIBERO-Object's scenes"}
 
 
 def cost_table(records: list[dict]) -> dict:
