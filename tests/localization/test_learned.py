@@ -209,3 +209,28 @@ def test_the_depth_check_keeps_a_center_near_the_surface_and_moves_one_far_behin
     np.testing.assert_allclose(project(fixed[None], k, c2w)[0], uv, atol=1e-9)  # the same pixel
     far = np.full((128, 128), 10.0)  # background behind the pixel: the lifted center stands
     np.testing.assert_allclose(depth_checked(wrong, uv, far, k, c2w), wrong)
+
+
+def test_frames_made_before_the_camera_settings_existed_are_still_reused(tmp_path, monkeypatch):
+    """A frames.json without ``camera_shift_m`` / ``camera_turn_deg`` was made with the randomized
+    look's 0.02 m / 2 deg: the defaults match it; other values are refused."""
+    import dataclasses
+    import json
+
+    from glovla.errors import InvalidValueError
+    from glovla.localization import frames as fr
+    from glovla.localization import train as lt
+
+    old_cfg = {k: v for k, v in dataclasses.asdict(fr.FrameConfig()).items()
+               if k not in ("camera_shift_m", "camera_turn_deg")}
+    classes = fr.suite_classes([0])
+    (tmp_path / "frames").mkdir()
+    (tmp_path / "frames/frames.json").write_text(json.dumps(
+        {"config": old_cfg, "classes": classes, "tasks": ["alphabet_soup"]}))
+    monkeypatch.setattr(lt.fr, "read_shards", lambda paths: (_ for _ in ()).throw(RuntimeError("reused")))
+    monkeypatch.setattr("glovla.parallel.run_jobs", lambda fn, jobs, workers=1: iter(()))
+    with pytest.raises(RuntimeError, match="reused"):  # got past the settings check to the frames
+        lt.run(tmp_path, ["alphabet_soup"], fr.FrameConfig(), lt.LocalizerTrainConfig(), progress=False)
+    with pytest.raises(InvalidValueError, match="other settings"):
+        lt.run(tmp_path, ["alphabet_soup"], fr.FrameConfig(camera_shift_m=0.1), lt.LocalizerTrainConfig(),
+               progress=False)

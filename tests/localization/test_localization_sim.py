@@ -107,3 +107,20 @@ def test_a_learned_localizer_episode_records_its_error(sim):
     assert rec["localizer"] == "learned" and rec["error"] is None
     app = rec["handoffs"][0]
     assert app["mode"] == "app" and app["localization_error"] < 0.02
+
+
+def test_the_randomized_look_moves_the_camera_by_the_configured_jitter(sim):
+    """``camera_shift_m`` / ``camera_turn_deg`` reach the randomized look: with 0.10 m the frames'
+    camera positions spread several cm from the nominal one, with the default 0.02 m they stay
+    within 2 cm per axis."""
+    from glovla.localization import frames as fr
+
+    classes = fr.suite_classes(range(10))
+    nominal = fr.render_shard(sim, "milk", "clean", classes, fr.FrameConfig(train_states=1, per_state=1, max_steps=2))
+    p0 = nominal["cam_to_world"][0, :3, 3]
+    spread = {}
+    for shift in (0.02, 0.10):
+        cfg = fr.FrameConfig(train_states=8, per_state=1, max_steps=2, camera_shift_m=shift, camera_turn_deg=15.0)
+        d = fr.render_shard(sim, "milk", "randomized", classes, cfg)  # init states 1, 3, 5, 7
+        spread[shift] = np.abs(d["cam_to_world"][:, :3, 3] - p0).max()
+    assert 0.0 < spread[0.02] <= 0.02 + 1e-9 and 0.03 < spread[0.10] <= 0.10 + 1e-9

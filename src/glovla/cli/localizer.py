@@ -5,7 +5,7 @@ from __future__ import annotations
 from glovla.cli.flags import add_config_flags, config_from_args, index_set, print_json
 
 #: FrameConfig fields that are flags of ``glovla localizer train``
-FRAME_FLAGS = ("size", "train_states", "per_state", "shift_m", "turn_deg")
+FRAME_FLAGS = ("size", "train_states", "per_state", "shift_m", "turn_deg", "camera_shift_m", "camera_turn_deg")
 #: LocalizerTrainConfig fields that are flags of ``glovla localizer train``
 TRAIN_FLAGS = ("steps", "batch", "lr", "width", "z_weight", "heatmap_weight", "threads", "seed")
 

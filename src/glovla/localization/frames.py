@@ -9,7 +9,8 @@ they rest as before), and the scripted expert then picks and places the target, 
 show the arm approaching, hiding, grasping and carrying the objects as a policy's episode does.
 Frames are taken at the episode's start and at random later steps. Half of the init states
 (the odd ones) are rendered under the randomized look of :mod:`glovla.randomization`
-(procedural floor and wall textures, lights, a camera jitter of a few cm and degrees).
+(procedural floor and wall textures, lights, a camera jitter: by default that module's few cm and
+degrees, wider with ``camera_shift_m`` / ``camera_turn_deg``).
 
 Nothing here uses the LIBERO-Challenge scene generator, its level table, its asset lists or its
 scene files: the challenge scenes stay evaluation-only. Init states ``>= train_states`` (40-49 by
@@ -53,6 +54,9 @@ class FrameConfig:
         max_steps: the expert's episode ends at success or after this many steps.
         shift_m: largest shift of an object per floor axis, m.
         turn_deg: largest turn of an object about the vertical, deg.
+        camera_shift_m: in the randomized look, the agentview camera's position jitter per axis, m
+            (default: glovla.randomization's).
+        camera_turn_deg: in the randomized look, the largest turn of the agentview camera, deg.
         seed: seeds every perturbation.
     """
 
@@ -63,13 +67,15 @@ class FrameConfig:
     max_steps: int = 160
     shift_m: float = 0.06
     turn_deg: float = 45.0
+    camera_shift_m: float = 0.02
+    camera_turn_deg: float = 2.0
     seed: int = 0
 
     def __post_init__(self):
         if self.size < 16 or self.train_states < 1 or self.per_state < 1:
             raise ValueError(f"FrameConfig: size >= 16, train_states >= 1, per_state >= 1; got {self}")
-        if self.shift_m < 0 or self.turn_deg < 0:
-            raise ValueError("FrameConfig: shift_m and turn_deg must be >= 0")
+        if min(self.shift_m, self.turn_deg, self.camera_shift_m, self.camera_turn_deg) < 0:
+            raise ValueError("FrameConfig: shift_m, turn_deg, camera_shift_m and camera_turn_deg must be >= 0")
 
 
 def _yaw_quat(angle: float) -> np.ndarray:
@@ -160,7 +166,8 @@ def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) 
     if look == "randomized":
         from glovla.randomization import RandomizationConfig, RandomizedScene
 
-        scene = RandomizedScene(RandomizationConfig(seed=config.seed))
+        scene = RandomizedScene(RandomizationConfig(seed=config.seed, camera_shift_m=config.camera_shift_m,
+                                                    camera_turn_deg=config.camera_turn_deg))
     elif look != "clean":
         raise ValueError(f"look must be 'clean' or 'randomized', got {look!r}")
     rng = np.random.default_rng([config.seed, task.index, 0 if look == "clean" else 1])

@@ -234,6 +234,10 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
     return summary
 
 
+#: what frames.json files written before these FrameConfig fields existed were made with
+FRAMES_BEFORE_CAMERA_SETTINGS = {"camera_shift_m": 0.02, "camera_turn_deg": 2.0}
+
+
 def run(out_dir, tasks, frame_config: fr.FrameConfig, train_config: LocalizerTrainConfig, workers: int = 2,
         progress: bool = True) -> dict:
     """The whole command: render the missing shards, then train (resuming), into ``out_dir``."""
@@ -249,6 +253,8 @@ def run(out_dir, tasks, frame_config: fr.FrameConfig, train_config: LocalizerTra
     meta = {"config": dataclasses.asdict(frame_config), "classes": classes, "tasks": [t.short_name for t in tasks]}
     if meta_path.is_file():
         old = json.loads(meta_path.read_text())
+        # frames made before the camera jitter was a setting used the randomized look's default
+        old["config"] = {**FRAMES_BEFORE_CAMERA_SETTINGS, **old.get("config", {})}
         if old != meta:
             raise InvalidValueError(f"{shard_dir} holds frames made with other settings ({old}); use another --out")
     else:
