@@ -14,7 +14,7 @@ export PYOPENGL_PLATFORM ?= egl
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev,torch,serve,gr00t,ray,video,lerobot-data]'
+	$(PY) -m pip install -q -e '.[dev,torch,serve,gr00t,ray,video,lerobot-data,encoder]'
 	# openpi's own client (for the protocol-compatibility tests) pins numpy<2, so no deps:
 	$(PY) -m pip install -q --no-deps openpi-client==0.1.2
 	touch $(STAMP)

@@ -7,7 +7,7 @@ from pathlib import Path
 from glovla.cli.flags import add_config_flags, config_from_args, index_set, print_json
 
 #: TrainConfig fields that are flags of ``glovla train`` (the rest are the recipe's own)
-TRAIN_FLAGS = ("steps", "seed", "batch_size", "lr", "ckpt_every", "threads", "state_features", "image_norm",
+TRAIN_FLAGS = ("steps", "seed", "batch_size", "lr", "ckpt_every", "threads", "state_features", "image_norm", "encoder",
                "cameras")
 
 
@@ -63,7 +63,7 @@ def _recipe_flags(parser) -> None:
 
 
 def register(sub) -> None:
-    from glovla.policies.vla.config import CAMERAS, IMAGE_NORMS, STATE_FEATURES, TrainConfig
+    from glovla.policies.vla.config import CAMERAS, ENCODERS, IMAGE_NORMS, STATE_FEATURES, TrainConfig
 
     tr = sub.add_parser("train", help="train our small VLA on full demos (FullVLA) or on clips (local policies)")
     tr.add_argument("--data", nargs="+", required=True,
@@ -71,8 +71,10 @@ def register(sub) -> None:
     tr.add_argument("--out", required=True, help="checkpoint directory (resumed if it holds a run)")
     add_config_flags(tr, TrainConfig, only=TRAIN_FLAGS,
                      choices={"state_features": sorted(STATE_FEATURES), "image_norm": IMAGE_NORMS,
-                              "cameras": CAMERAS},
+                              "cameras": CAMERAS, "encoder": ENCODERS},
                      help={"threads": "torch threads (0 = torch's default)",
+                           "encoder": "each camera's image encoder (efficientnet_lite0: a frozen ImageNet-pretrained "
+                                      "trunk, extra 'encoder'; a labelled variant)",
                            "cameras": "cameras the network looks at (wrist: the wrist-only variant)",
                            "image_norm": "image input normalization (instance: per-image, per-channel "
                                          "standardization)"})

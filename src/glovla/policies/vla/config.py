@@ -138,6 +138,8 @@ STATE_FEATURES = {"axis_angle": 8, "rot6d": 11}
 IMAGE_NORMS = ("affine", "instance")
 #: The two cameras, in the order of the network's feature vector.
 CAMERAS = ("agentview", "wrist")
+#: Image encoders of a camera branch (see :attr:`ModelConfig.encoder`).
+ENCODERS = ("cnn", "efficientnet_lite0")
 
 
 @dataclass(frozen=True)
@@ -164,6 +166,10 @@ class ModelConfig:
     #: wrist-only variant for local policies (the wrist camera moves with the hand, not with a
     #: shifted scene camera). The policy interface still carries both images.
     cameras: tuple[str, ...] = ("agentview", "wrist")
+    #: each camera branch's image encoder: ``cnn``, our 4-layer CNN learned from the demos (all
+    #: checkpoints before this field); ``efficientnet_lite0``, a frozen ImageNet-pretrained trunk
+    #: (:mod:`glovla.policies.vla.encoders`, extra ``encoder``) with a learned layer on top
+    encoder: str = "cnn"
 
     def __post_init__(self):
         if self.image_size % 16 != 0 or self.image_size < 32:
@@ -178,6 +184,8 @@ class ModelConfig:
             raise ValueError(f"cameras must be a non-empty subset of {list(CAMERAS)}, got {self.cameras!r}")
         if self.image_norm not in IMAGE_NORMS:
             raise ValueError(f"image_norm must be one of {list(IMAGE_NORMS)}, got {self.image_norm!r}")
+        if self.encoder not in ENCODERS:
+            raise ValueError(f"encoder must be one of {list(ENCODERS)}, got {self.encoder!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -217,6 +225,8 @@ class TrainConfig:
     image_norm: str = "affine"
     #: :attr:`ModelConfig.cameras` of the trained network
     cameras: tuple[str, ...] = ("agentview", "wrist")
+    #: :attr:`ModelConfig.encoder` of the trained network
+    encoder: str = "cnn"
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "horizon", "ckpt_every"):

@@ -10,6 +10,10 @@ Architecture (about 1.4 M parameters at S = 64):
 - the instruction: a learned embedding of hashed word tokens, mean-pooled (no vocabulary file: the
   hash is stable across processes, see :func:`tokenize`);
 - an MLP over [agentview, wrist, state, language] features predicting H x 7 actions.
+
+With ``encoder="efficientnet_lite0"`` (a labelled variant) each camera's CNN is replaced by a
+frozen ImageNet-pretrained trunk and one learned FiLM-modulated convolution on its feature map
+(:class:`_PretrainedCamera`).
 """
 
 from __future__ import annotations
@@ -102,6 +106,37 @@ class _Camera(nn.Module):
         return F.relu(self.proj(x.flatten(1)))
 
 
+class _PretrainedCamera(nn.Module):
+    """A camera branch on a frozen pretrained trunk (:mod:`glovla.policies.vla.encoders`): the
+    trunk's feature map, a learned 3 x 3 convolution FiLM-modulated by the instruction, flattened
+    and projected. The trunk is held outside the module's parameters and state dict: it is not
+    trained and not saved (the package provides it again at load time)."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        from glovla.policies.vla.encoders import TRUNKS, trunk
+
+        _, channels, stride = TRUNKS[cfg.encoder]
+        if cfg.image_size % stride:
+            raise ValueError(f"image_size {cfg.image_size} is not a multiple of the {cfg.encoder} trunk's stride "
+                             f"{stride}")
+        self._trunk = (trunk(cfg.encoder),)  # a tuple: not registered as a submodule
+        c = cfg.channels[3]
+        self.conv = nn.Conv2d(channels, c, 3, padding=1)
+        self.norm = nn.GroupNorm(8, c)
+        self.film = nn.Linear(cfg.lang_dim, 2 * c)
+        side = cfg.image_size // stride
+        self.proj = nn.Linear(c * side * side, cfg.feat_dim)
+
+    def forward(self, img, lang):
+        with torch.no_grad():
+            x = self._trunk[0](img * 2.0 - 1.0)  # EfficientNet-Lite's input range
+        x = self.norm(self.conv(x))
+        gamma, beta = self.film(lang).chunk(2, dim=-1)
+        x = F.relu(x * (1.0 + gamma[:, :, None, None]) + beta[:, :, None, None])
+        return F.relu(self.proj(x.flatten(1)))
+
+
 class SmallVLA(nn.Module):
     """Two-camera, language-conditioned action-chunk predictor (see the module docstring)."""
 
@@ -110,10 +145,11 @@ class SmallVLA(nn.Module):
         self.cfg = cfg
         self.embed = nn.Embedding(cfg.lang_buckets, cfg.lang_dim, padding_idx=0)
         # attribute names kept from the two-camera network, so older weights load unchanged
+        branch = _Camera if cfg.encoder == "cnn" else _PretrainedCamera
         if "agentview" in cfg.cameras:
-            self.agent = _Camera(cfg)
+            self.agent = branch(cfg)
         if "wrist" in cfg.cameras:
-            self.wrist = _Camera(cfg)
+            self.wrist = branch(cfg)
         self.state = nn.Sequential(nn.Linear(STATE_FEATURES[cfg.state_features], 64), nn.ReLU())
         self.head = nn.Sequential(
             nn.Linear(len(cfg.cameras) * cfg.feat_dim + 64 + cfg.lang_dim, cfg.hidden), nn.ReLU(),

@@ -160,7 +160,7 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
 
     load_s = time.perf_counter() - t_load
     mcfg = ModelConfig(image_size=int(ep.image.shape[1]), horizon=cfg.horizon, state_features=cfg.state_features,
-                       image_norm=cfg.image_norm, cameras=tuple(cfg.cameras))
+                       image_norm=cfg.image_norm, cameras=tuple(cfg.cameras), encoder=cfg.encoder)
     fp = _fingerprint(data_paths, ep)
     ep.state = state_features(ep.state, mcfg.state_features)  # (N, D): what the network sees
     norm = normalization(ep)
@@ -176,7 +176,8 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
         except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{state_path}: cannot resume from it ({type(exc).__name__}: {exc}); the file is "
                              f"truncated or corrupt - delete {out} to train from the start") from None
-        if st["fingerprint"] != fp or st["train_config"] != cfg.to_dict():
+        # (runs from before the encoder field trained the CNN)
+        if st["fingerprint"] != fp or {"encoder": "cnn", **st["train_config"]} != cfg.to_dict():
             raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
                              f"use a new --out or delete it")
         weights, resume = _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
