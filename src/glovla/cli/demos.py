@@ -101,11 +101,12 @@ def cmd_extract(args) -> int:
     unit = "demos" if s["segments"] == s["demos"] else f"target segments of {s['demos']} demos"
     print(f"r_o={cfg.r_o} m, r_b={cfg.r_b} m: retained {s['retained']}/{s['segments']} {unit} "
           f"({100 * s['retained_fraction']:.0f}%)")
-    print(f"{'task':<18} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24} "
+    w = max([18, *(len(t) for t in s["per_task"])])
+    print(f"{'task':<{w}} {'kept':>7} {'grasp len min/mean/max':>24} {'place len min/mean/max':>24} "
           f"{'to lift':>12} {'to success':>12}")
     fmt = lambda x: "-" if x["count"] == 0 else f"{x['min']}/{x['mean']:.0f}/{x['max']}"  # noqa: E731
     for t, row in s["per_task"].items():
-        print(f"{t:<18} {row['retained']:>3}/{row.get('segments', row['demos']):<3} {fmt(row['grasp_len']):>24} "
+        print(f"{t:<{w}} {row['retained']:>3}/{row.get('segments', row['demos']):<3} {fmt(row['grasp_len']):>24} "
               f"{fmt(row['place_len']):>24} {fmt(row['grasp_steps']):>12} {fmt(row['place_steps']):>12}")
         for reason in row["reasons"]:
             print(f"    not retained: {reason}")
