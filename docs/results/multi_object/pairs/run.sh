@@ -20,17 +20,7 @@ for t in $PAIRS; do
   [ -f "$OUT/demos/${t}_demo.hdf5" ] || $G demos generate --task "$t" --num 10 --out "$OUT/demos" --image-size 64 --workers "${DEMO_WORKERS:-2}"
 done
 [ -f "$OUT/clips/manifest.json" ] || $G extract --demos "$OUT"/demos/*_demo.hdf5 --out "$OUT/clips" --r-b 0.30
-train() {  # train NAME DATA...: a rerun resumes from the last checkpoint (a finished run returns)
-  local name=$1; shift
-  $G train --data "$@" --out "$OUT/ckpt/$name" --steps 3000 --threads 1 --augment robust
-}
-train grasp "$OUT/clips/grasp_clips.hdf5" & g=$!
-train place "$OUT/clips/place_clips.hdf5" & p=$!
-wait $g; wait $p
-train full "$OUT"/demos/*_demo.hdf5
-P="$OUT/ckpt"
-rc=0
-$G eval --method glovla fullvla --policy "grasp=ckpt:$P/grasp,place=ckpt:$P/place" "ckpt:$P/full" \
-  --tasks pairs --first-run 1 --runs 3 --episodes 10 --workers 2 --out "$OUT/eval" || rc=$?
-[ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
+. "$(dirname "$0")/../../lib.sh"
+train_three "$OUT/clips/grasp_clips.hdf5" "$OUT/clips/place_clips.hdf5" "$OUT"/demos/*_demo.hdf5
+eval_both --tasks pairs --first-run 1 --runs 3 --episodes 10 --out "$OUT/eval"
 $G report "$OUT/eval" --out "$OUT/report"

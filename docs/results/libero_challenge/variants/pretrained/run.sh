@@ -16,21 +16,9 @@ OUT=${2:?usage: run.sh RAND_OUT OUT}
 G=${GLOVLA:-glovla}
 mkdir -p "$OUT"
 git rev-parse HEAD >> "$OUT/revision.txt"
-train() {  # train NAME DATA...: a rerun resumes from the last checkpoint (a finished run returns)
-  local name=$1; shift
-  $G train --data "$@" --out "$OUT/ckpt/$name" --steps 3000 --threads 1 --augment robust --encoder efficientnet_lite0
-}
-train grasp "$RAND/clips/grasp_clips.hdf5" & g=$!
-train place "$RAND/clips/place_clips.hdf5" & p=$!
-wait $g; wait $p
-train full "$RAND"/demos/*_demo.hdf5
-P="$OUT/ckpt"
-both() {
-  local rc=0
-  $G eval --method glovla fullvla --policy "grasp=ckpt:$P/grasp,place=ckpt:$P/place" "ckpt:$P/full" \
-    --workers 2 "$@" || rc=$?
-  [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
-}
-both --out "$OUT/eval/clean" --runs 1 --episodes 10
-both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1
+. "$(dirname "$0")/../../../lib.sh"
+TRAIN_FLAGS="--encoder efficientnet_lite0"
+train_three "$RAND/clips/grasp_clips.hdf5" "$RAND/clips/place_clips.hdf5" "$RAND"/demos/*_demo.hdf5
+eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10
+eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1
 $G report "$OUT/eval/clean" "$OUT/eval/challenge" --out "$OUT/report"

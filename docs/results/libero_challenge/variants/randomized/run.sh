@@ -18,21 +18,8 @@ for t in $TASKS; do
   [ -f "$OUT/demos/${t}_demo.hdf5" ] || $G demos generate --task $t --num 50 --out "$OUT/demos" --image-size 64 --workers 2 --randomize
 done
 [ -f "$OUT/clips/manifest.json" ] || $G extract --demos "$OUT"/demos/*_demo.hdf5 --out "$OUT/clips" --r-b 0.30
-train() {  # train NAME DATA...: a rerun resumes from the last checkpoint (a finished run returns)
-  local name=$1; shift
-  $G train --data "$@" --out "$OUT/ckpt/$name" --steps 3000 --threads 1 --augment robust
-}
-train grasp "$OUT/clips/grasp_clips.hdf5" & g=$!
-train place "$OUT/clips/place_clips.hdf5" & p=$!
-wait $g; wait $p
-train full "$OUT"/demos/*_demo.hdf5
-P="$OUT/ckpt"
-both() {
-  local rc=0
-  $G eval --method glovla fullvla --policy "grasp=ckpt:$P/grasp,place=ckpt:$P/place" "ckpt:$P/full" \
-    --workers 2 "$@" || rc=$?
-  [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
-}
-both --out "$OUT/eval/clean" --runs 1 --episodes 10
-both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1
+. "$(dirname "$0")/../../../lib.sh"
+train_three "$OUT/clips/grasp_clips.hdf5" "$OUT/clips/place_clips.hdf5" "$OUT"/demos/*_demo.hdf5
+eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10
+eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1
 $G report "$OUT/eval/clean" "$OUT/eval/challenge" --out "$OUT/report"
