@@ -57,6 +57,7 @@ def test_rollout_against_a_dead_server_is_an_error_not_a_hang(capsys):
     assert rc == 1 and rec["success"] is False
     assert "PolicyConnectionError" in rec["error"]
     assert rec["render_profile"] == "upstream"  # an openpi policy gets LIBERO's reference look
+    assert rec["texture_cap_px"] == 2048
 
 
 @pytest.mark.sim

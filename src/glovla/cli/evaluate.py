@@ -181,6 +181,7 @@ def cmd_rollout(args) -> int:
         policies = make_policies(args.method, args.policy, sim, seed=seed)
         rec = run_episode(sim, task, args.init, policies, cfg, seed=seed, policy_id=args.policy, scene=scene)
     rec["render_profile"] = profile
+    rec["texture_cap_px"] = PROFILES[profile].max_texture_px  # glovla.sim.textures
     frames = rec.pop("video", None)
     if args.video and frames is not None and len(frames):
         from glovla.evaluation.video import write_video
