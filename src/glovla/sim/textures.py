@@ -8,11 +8,11 @@ the model with that texture halved (a 2 x 2 box mean in linear light, as a mip l
 back the same frames to within 2 of 255 levels, and an evaluation worker ~135 MB less resident
 memory (1.60 -> 1.46 GB after a clean build, ``benchmarks/worker_memory.py``).
 
-Measured (3 tasks x init states 0-1, the first frame and after 40 steps, both cameras, against an
-uncapped build): cap 2048 px -> max difference 2 levels, mean 0.01 (64 px) and 0.01 (128 px),
-2 % of the agentview pixels differ at all. A cap of 1024 px also halves the objects' 2048 px
-textures, which the wrist camera does see near their finest level: max 44 levels, 0.3 % of the
-pixels by more than 8, so it is not used.
+Measured (``benchmarks/texture_cap.py``: 3 tasks x init states 0-1, the first frame and after 40
+steps, both cameras, against an uncapped build): cap 2048 px -> max difference 2 levels, mean 0.01
+at 64 px (the same at 128 px), 2.1 % of the agentview pixels and 0.6 % of the wrist's differ at
+all. A cap of 1024 px also halves the objects' 2048 px textures, which the cameras do see near
+their finest level: max 47 levels, 0.2-0.3 % of the pixels by more than 8, so it is not used.
 
 The cap is part of a rendering profile (:attr:`glovla.sim.render.RenderProfile.max_texture_px`;
 ``reference`` builds the model unchanged). Only ``type="2d"`` textures read from PNG files are
