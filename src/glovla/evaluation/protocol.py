@@ -30,7 +30,6 @@ from glovla.parallel import rss_mb, run_jobs, worker_state
 from glovla.scenes import episode_suite, is_scene_file
 from glovla.sim import get_task
 from glovla.sim.render import DEFAULT_PROFILE, PIXEL_CLASS
-from glovla.sim.render import profile as render_profile_named
 from glovla.sim.render import profile as render_profile_of
 
 EPISODES_PER_RUN = 10
@@ -221,7 +220,7 @@ def eval_job(job: dict) -> dict:
     rec["image_size"] = job["image_size"]
     rec["render_profile"] = job["render_profile"]
     # the model's texture size (glovla.sim.textures); records from before it was capped have none
-    rec["texture_cap_px"] = render_profile_named(job["render_profile"]).max_texture_px
+    rec["texture_cap_px"] = render_profile_of(job["render_profile"]).max_texture_px
     rec["worker_rss_mb"] = rss_mb()
     rec["versions"] = package_versions()
     if job.get("corruption"):

@@ -116,26 +116,19 @@ def _rule_inputs(full: dict, sl: slice) -> dict[str, np.ndarray]:
             "basket_center": full["basket_center"][sl], "object_z": obj[:, 2]}
 
 
-def demo_signals(f: h5py.File, name: str, task: TaskSpec, sim=None) -> dict[str, np.ndarray]:
-    """The arrays the clip rules read, for one demo: eef_pos (T,3), gripper_action (T,),
-    finger_qpos (T,2), object_center (3,) — the resting center at t = 0 — and basket_center (T,3);
-    and object_z (T,), m, the object's height per step (for the grasp duration of
-    :mod:`glovla.control.budgets`).
-
-    Missing centers (official LIBERO files) are recovered by replaying ``states`` in ``sim``.
-    A multi-object demo is cut per target by :func:`demo_segments` instead.
-    """
-    full = _full_signals(f, name, task, sim)
-    return _rule_inputs(full, slice(0, len(full["eef_pos"])))
-
-
 def demo_segments(f: h5py.File, name: str, task: TaskSpec, sim=None) -> list[tuple[int, slice, dict]]:
     """``[(k, steps, signals), ...]``: one pick-and-place per target of the task, in order.
 
+    ``signals`` are the arrays the clip rules read: eef_pos (T,3), gripper_action (T,),
+    finger_qpos (T,2), object_center (3,) - the resting center at the segment's first step - and
+    basket_center (T,3); and object_z (T,), m, the object's height per step (for the grasp
+    duration of :mod:`glovla.control.budgets`). Missing centers (official LIBERO files) are
+    recovered by replaying ``states`` in ``sim``.
+
     A single-object demo is one segment, the whole demo (``k = 0``). A multi-object demo is cut
     where ``obs/target_index`` changes: segment ``k`` runs from the step its target became the
-    current one to the step before the next did, and its signals (as :func:`demo_signals`, with
-    c_o target ``k``'s center at the segment's first step) feed the rules of Sec. III-B as if the
+    current one to the step before the next did, and its signals (c_o is target ``k``'s center
+    at the segment's first step) feed the rules of Sec. III-B as if the
     segment were a demo of its own; so its clips show what a single-object demo never does, e.g.
     a hand coming from the basket, or a release beside an object already in it.
     """
