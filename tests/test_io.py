@@ -127,3 +127,14 @@ def test_output_dir_removes_only_what_it_made_and_only_on_failure(tmp_path):
     with output_dir(tmp_path / "ok") as d:
         pass
     assert d.is_dir()
+
+
+def test_remove_stale_temporaries_takes_only_the_named_files_temporaries(tmp_path):
+    from glovla.io import remove_stale_temporaries
+
+    for n in ("a.json", ".a.json.k3j4h5g6.json.tmp", ".a.json.lock", ".b.json.x1y2z3w4.json.tmp", ".a.jsonl"):
+        (tmp_path / n).write_text("x")
+    removed = remove_stale_temporaries(tmp_path, ["a.json"])
+    assert [p.name for p in removed] == [".a.json.k3j4h5g6.json.tmp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".a.json.lock", ".a.jsonl", ".b.json.x1y2z3w4.json.tmp",
+                                                          "a.json"]

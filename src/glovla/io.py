@@ -191,23 +191,54 @@ class JsonlStore:
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
         """Hold ``.<name>.lock`` beside the file; raise :class:`StoreLockedError` if another process does."""
-        import fcntl
+        with exclusive_lock(self.path.parent / f".{self.path.name}.lock", str(self.path)):
+            yield
 
-        lock = self.path.parent / f".{self.path.name}.lock"
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+
+@contextlib.contextmanager
+def exclusive_lock(lock: str | os.PathLike, subject: str) -> Iterator[None]:
+    """Hold an exclusive advisory lock on ``lock`` (``flock``; the kernel releases it if the
+    process dies, so a killed run never leaves a stale lock). ``lock`` is a lock file (created; it
+    records the holder's pid for the message) or an existing directory (locked in place, nothing
+    written into it). Raises :class:`StoreLockedError` naming ``subject`` when another process
+    holds it."""
+    import fcntl
+
+    is_dir = Path(lock).is_dir()
+    fd = os.open(lock, os.O_RDONLY) if is_dir else os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
         try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-                raise StoreLockedError(f"{self.path} is being written by another glovla process (pid {other}); "
-                                       f"wait for it to finish or write to another directory") from None
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            other = "?" if is_dir else os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            raise StoreLockedError(f"{subject} is being written by another glovla process (pid {other}); "
+                                   f"wait for it to finish or write to another directory") from None
+        if not is_dir:
             with contextlib.suppress(OSError):  # the pid is for the message only (a full disk must not stop here)
                 os.ftruncate(fd, 0)
                 os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-            yield
-        finally:
-            os.close(fd)  # closing releases the lock
+        yield
+    finally:
+        os.close(fd)  # closing releases the lock
+
+
+def remove_stale_temporaries(directory: str | os.PathLike, names) -> list[Path]:
+    """Delete the temporary files that :func:`atomic_path` left for ``names`` in ``directory``.
+
+    A writer killed with SIGKILL (or by power loss) between creating its temporary file and the
+    rename cannot remove it; the finished file is untouched, so the temporary is pure debris.
+    Call this only while holding the directory's lock (:func:`exclusive_lock`), so that no live
+    writer's temporary is taken. Returns the paths removed.
+    """
+    directory = Path(directory)
+    removed = []
+    for name in names:
+        for p in directory.glob(f".{name}.*"):
+            if p.is_file() and not p.name.endswith(".lock"):
+                with contextlib.suppress(FileNotFoundError):
+                    p.unlink()
+                    removed.append(p)
+    return sorted(removed)
 
 
 def missing_dirs(path: str | os.PathLike) -> tuple[list[Path], Path]:

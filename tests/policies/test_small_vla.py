@@ -366,3 +366,35 @@ def test_a_kill_between_a_checkpoints_files_still_resumes_to_the_same_weights(da
     a, b = load_file(str(whole / "model.safetensors")), load_file(str(cut / "model.safetensors"))
     for k in a:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.mark.faults
+def test_a_resume_sweeps_the_temporaries_a_killed_checkpoint_write_left(dataset, tmp_path):
+    """SIGKILL during a checkpoint write leaves that write's temporary file (nothing can remove it
+    then); the resumed run removes it and leaves every finished file in place."""
+    cfg = TrainConfig(steps=6, batch_size=4, horizon=4, ckpt_every=3)
+    out = tmp_path / "ck"
+    train([dataset], out, cfg, progress=False, stop_at=3)
+    debris = [out / ".model.safetensors.w5vckkqd.safetensors.tmp", out / ".train_state.json.a1b2c3d4.json.tmp",
+              out / ".loss.png.zz99yy88.png"]
+    for p in debris:
+        p.write_bytes(b"half a file")
+    (out / "notes.txt").write_text("mine")  # a user's file is not debris
+    s = train([dataset], out, cfg, progress=False)
+    assert s["resumed_from"] == 3
+    assert sorted(p.name for p in out.iterdir()) == ["config.json", "loss.png", "model.safetensors", "notes.txt",
+                                                      "optimizer.safetensors", "train_state.json"]
+
+
+@pytest.mark.faults
+def test_a_second_training_into_a_busy_directory_stops_without_touching_it(dataset, tmp_path):
+    from glovla.io import StoreLockedError, exclusive_lock
+
+    cfg = TrainConfig(steps=2, batch_size=4, horizon=4)
+    out = tmp_path / "ck"
+    out.mkdir()
+    with exclusive_lock(out, "a run"):  # as another process training into it would hold it
+        with pytest.raises(StoreLockedError, match="being written by another glovla process"):
+            train([dataset], out, cfg, progress=False)
+    assert list(out.iterdir()) == []
+    assert train([dataset], out, cfg, progress=False)["steps"] == 2  # free once the other run ended

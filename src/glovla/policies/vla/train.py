@@ -25,9 +25,9 @@ import numpy as np
 
 from glovla.datafile import extraction_of
 from glovla.extras import require
-from glovla.io import atomic_path, output_dir, write_json_atomic
+from glovla.io import atomic_path, exclusive_lock, output_dir, remove_stale_temporaries, write_json_atomic
 from glovla.policies.vla.augment import AugmentConfig, augment_batch
-from glovla.policies.vla.checkpoint import read_config, save_checkpoint
+from glovla.policies.vla.checkpoint import CONFIG, WEIGHTS, read_config, save_checkpoint
 from glovla.policies.vla.config import ModelConfig, TrainConfig  # noqa: F401 (TrainConfig re-exported)
 from glovla.policies.vla.data import Episodes, Normalizer, load_episodes, normalization
 from glovla.policies.vla.model import SmallVLA, state_features, tokenize
@@ -36,6 +36,7 @@ torch = require("torch")
 
 TRAIN_STATE = "train_state.json"
 OPTIMIZER = "optimizer.safetensors"
+LOSS_PLOT = "loss.png"
 
 
 def augment_config_of(ckpt_dir) -> AugmentConfig:
@@ -150,7 +151,10 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     held_out = sorted({int(i) for i in hold_out_inits})
     ep = load_episodes(data_paths, hold_out_inits=held_out)  # validated before the output exists
     extraction = extraction_of(data_paths)  # the clips' radii, for Eq. 12 at evaluation time
-    with output_dir(out):  # a run that fails before its first checkpoint leaves no empty directory
+    with output_dir(out), exclusive_lock(out, f"training directory {out}"):
+        # a run that fails before its first checkpoint leaves no empty directory; a run killed in
+        # the middle of a checkpoint write left that write's temporary file, which is debris
+        remove_stale_temporaries(out, (WEIGHTS, CONFIG, TRAIN_STATE, OPTIMIZER, LOSS_PLOT))
         return _train_into(out, ep, extraction, data_paths, cfg, progress, stop_at, held_out, t_load)
 
 
@@ -203,7 +207,7 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
         save_checkpoint(out, model, norm, info)
         write_json_atomic(state_path, {"step": step, "fingerprint": fp, "train_config": cfg.to_dict(),
                                        "optimizer": groups, "losses": losses, "elapsed_s": elapsed})
-        _plot_loss(out / "loss.png", losses)
+        _plot_loss(out / LOSS_PLOT, losses)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=start, desc=f"train {out.name}", unit="step", disable=not progress)
@@ -242,7 +246,7 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
             "instructions": ep.instructions, "load_s": round(load_s, 1), "train_s": round(elapsed, 1),
             "s_per_step": round(elapsed / max(1, done), 4),  # elapsed_s counts every run of a resumed one
             "final_loss": float(np.mean([v for _, v in losses[-50:]])) if losses else None,
-            "loss_png": str(out / "loss.png")}
+            "loss_png": str(out / LOSS_PLOT)}
 
 
 def train_job(job: dict) -> dict:
