@@ -250,3 +250,43 @@ def test_a_dropped_object_in_transport_goes_back_to_approach_and_a_failed_place_
     step(policy, obs(FAR, RESTING))  # the object fell back to the floor: dropped -> app
     assert policy.mode == "app" and policy.retries[-1]["check"] == "transport: object dropped"
     assert policy.exits[-1]["guard"] == "dropped"
+
+
+def _geometry(o, neighbour=None):
+    """``o`` plus the boxes the clearance handoff reads: the 0.080 x 0.043 m box of
+    tests/control/test_handoff.py at the object, fingers along world y (yaw 90 deg)."""
+    from glovla.constants import EEF_QUAT, OBJECT_BOUNDS, OBSTACLES
+
+    s = np.sin(np.pi / 4)
+    c = o[OBJECT_CENTER]
+    return {**o, EEF_QUAT: np.array([0.0, 0.0, s, s]),
+            OBJECT_BOUNDS: np.array([c + [-0.04, -0.0215, -0.009], c + [0.04, 0.0215, 0.009]]),
+            OBSTACLES: np.array([neighbour] if neighbour is not None else []).reshape(-1, 2, 3)}
+
+
+def test_the_clearance_handoff_shifts_p_h_away_from_a_neighbour_and_records_it():
+    near = [[0.015, -0.10, 0.0], [0.08, -0.074, 0.076]]
+    policy, _, _ = make(handoff="clearance")
+    a = step(policy, _geometry(obs(FAR), near))
+    assert a[0] < 0  # aims at -x: p^h_o moved away from the neighbour at +x
+    target = np.array([policy._shift[0], 0.0, 0.12])
+    assert -0.03 <= target[0] <= -0.005 and policy._shift[1] == pytest.approx(0.0, abs=1e-12)
+    step(policy, _geometry(obs(tuple(target)), near))  # in H_o at the shifted point -> grasp
+    assert policy.mode == "grasp"
+    assert policy.handoffs[0]["shift"] == pytest.approx([target[0], 0.0], abs=1e-12)
+    assert policy.handoffs[0]["target"] == pytest.approx(target.tolist())
+    # with nothing near, the clearance handoff is the fixed one
+    free, _, _ = make(handoff="clearance")
+    step(free, _geometry(obs(AT_OBJECT)))
+    assert free.mode == "grasp" and free.handoffs[0]["shift"] == [0.0, 0.0]
+    fixed, _, _ = make()
+    step(fixed, obs(AT_OBJECT))
+    assert "shift" not in fixed.handoffs[0]
+
+
+def test_the_clearance_handoff_needs_the_boxes_and_the_setting_is_checked():
+    policy, _, _ = make(handoff="clearance")
+    with pytest.raises(KeyError, match="handoff 'clearance' needs obs"):
+        step(policy, obs(FAR))
+    with pytest.raises(ValueError, match="handoff must be one of"):
+        TransportConfig(handoff="adaptive")

@@ -140,3 +140,26 @@ def test_contacts_count_the_steps_the_robot_touches_another_object(sim):
     assert clean["contacts"]["steps"] < 10 and "alphabet_soup_1" not in clean["contacts"]["objects"]
     assert sum(clean["contacts"]["steps_by_mode"].values()) == clean["contacts"]["steps"]
     assert set(clean["contacts"]["steps_by_mode"]) <= {"app", "grasp", "trans", "place"}
+
+
+def test_the_clearance_handoff_slides_away_from_the_neighbour_the_expert_avoids(sim):
+    """Cream cheese at official init 1 stands beside the tomato sauce: the expert grasps 1 cm off
+    center there, and so does the clearance handoff (same rule, its own reads of the scene); at
+    init 0 nothing is near and both hand off at the center."""
+    from glovla.expert.scripted import ScriptedExpert
+
+    cfg = EpisodeConfig(method="glovla", transport=TransportConfig(handoff="clearance", N_grasp=1), max_steps=60)
+    shifts = {}
+    for init in (0, 1):
+        rec = run_episode(sim, "cream_cheese", init, _oracles(sim), cfg)
+        assert rec["error"] is None, rec["traceback"]
+        app = [h for h in rec["handoffs"] if h["mode"] == "app"][0]
+        shifts[init] = np.array(app["shift"])
+        np.testing.assert_allclose(np.array(app["target"]) - np.array(app["center"]),
+                                   [*shifts[init], TransportConfig().z_g], atol=1e-9)
+        sim.reset("cream_cheese", init)
+        ex = ScriptedExpert(sim, seed=0)
+        ex.infer(sim.observe())  # the expert chooses its grasp point on its first call
+        np.testing.assert_allclose(shifts[init], ex.grasp_shift, atol=1e-4)
+    assert not shifts[0].any()
+    assert abs(shifts[1][0]) == pytest.approx(0.01, abs=1e-4) and abs(shifts[1][1]) < 1e-3

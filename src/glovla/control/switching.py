@@ -38,6 +38,11 @@ trans the law of Eq. 8 aims at the waypoints of :func:`glovla.control.planning.c
 (planned on mode entry from ``obs[OBSTACLES]``, again when the handoff point moves by more than
 1 cm) instead of at p_h directly; the guards are unchanged. Each plan is logged in ``paths``
 (``t``, ``mode``, ``waypoints``).
+
+Clearance-aware grasp handoff (beyond the paper; ``TransportConfig.handoff = "clearance"``): on each
+entry into app, rho_o gains the lateral shift of :func:`glovla.control.handoff.clearance_shift`
+(from ``obs[OBSTACLES]``, ``obs[OBJECT_BOUNDS]`` and the gripper's heading), which keeps the open
+fingertips off the target's neighbours; the grasp handoff's record carries it as ``shift`` (m).
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ import numpy as np
 from glovla.constants import (
     BASKET_CENTER,
     EEF_POS,
+    EEF_QUAT,
     OBJECT_BOUNDS,
     OBJECT_CENTER,
     OBSTACLES,
@@ -56,6 +62,7 @@ from glovla.constants import (
     TRUE_OBJECT_CENTER,
 )
 from glovla.control.chunking import ChunkBroker
+from glovla.control.handoff import box_corners_xy, clearance_shift, finger_axis
 from glovla.control.planning import PlannerConfig, clearance_path
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
 from glovla.policies.base import Policy
@@ -147,6 +154,7 @@ class HybridPolicy:
         self.paths: list[dict] = []
         self._path: list[np.ndarray] | None = None
         self._wp = 0
+        self._shift: np.ndarray | None = None  # the clearance handoff's shift, chosen on app entry
 
     @property
     def done(self) -> bool:
@@ -163,8 +171,23 @@ class HybridPolicy:
     def _target(self, obs: dict) -> np.ndarray:
         """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""
         if self.mode is Mode.APP:
-            return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o())
+            return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o() + self._grasp_shift(obs))
         return handoff_position(_vec3(obs, BASKET_CENTER), self.config.delta_b())
+
+    def _grasp_shift(self, obs: dict) -> np.ndarray:
+        """The clearance handoff's lateral shift of rho_o, (3,) m (zero with the fixed handoff)."""
+        if self.config.handoff == "fixed":
+            return np.zeros(3)
+        if self._shift is None:
+            for key in (OBSTACLES, OBJECT_BOUNDS, EEF_QUAT):
+                if key not in obs:
+                    raise KeyError(f"handoff 'clearance' needs obs[{key!r}] (the episode runner adds it)")
+            boxes = [(b[0], b[1]) for b in np.asarray(obs[OBSTACLES], float)]
+            lo, hi = np.asarray(obs[OBJECT_BOUNDS], float)
+            shift = clearance_shift(_vec3(obs, OBJECT_CENTER)[:2], finger_axis(obs[EEF_QUAT]),
+                                    box_corners_xy(lo, hi), boxes)
+            self._shift = np.array([shift[0], shift[1], 0.0])
+        return self._shift
 
     def _aim(self, obs: dict) -> np.ndarray:
         """What the law of Eq. 8 drives toward now: p_h, or the planner's current waypoint, (3,) m."""
@@ -251,6 +274,8 @@ class HybridPolicy:
                     # ||p_ee - c_hat_j||: the left side of Eq. 12 (c_hat = c in simulation)
                     "center": center.tolist(), "center_distance": float(np.linalg.norm(p_ee - center)),
                 }
+                if self.mode is Mode.APP and self._shift is not None:
+                    handoff["shift"] = self._shift[:2].tolist()
                 true_key = TRUE_OBJECT_CENTER if self.mode is Mode.APP else TRUE_BASKET_CENTER
                 if true_key in obs:  # a localizer's estimate: keep its error ||c_hat_j - c_j|| (Eq. 12)
                     truth = _vec3(obs, true_key)
@@ -269,6 +294,8 @@ class HybridPolicy:
                 self.mode = _NEXT[self.mode]
             self.t_mode = self.t
             self._path = None  # a controller mode plans its own path on entry
+            if self.mode is Mode.APP:
+                self._shift = None  # a re-approach chooses its handoff again (the object may have moved)
             for b in self._brokers.values():  # a learned mode re-queries its policy on entry
                 b.clear()
             self.mode_timeline.append((self.t, self.mode.value))

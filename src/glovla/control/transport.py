@@ -17,6 +17,8 @@ from glovla.gripper import paper_to_libero
 
 #: ``TransportConfig.planner`` values
 PLANNERS = ("straight", "clearance")
+#: ``TransportConfig.handoff`` values
+HANDOFFS = ("fixed", "clearance")
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,9 @@ class TransportConfig:
         planner: what the controller's law aims at: ``straight`` (the handoff point itself, the
             paper's Eq. 8) or ``clearance`` (waypoints over the obstacles on the way,
             :mod:`glovla.control.planning`; beyond the paper).
+        handoff: how rho_o is chosen: ``fixed`` (the paper's fixed offset, Eq. 7) or ``clearance``
+            (rho_o plus a lateral shift that keeps the open fingertips off the target's neighbours,
+            chosen once per approach, :mod:`glovla.control.handoff`; beyond the paper).
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
@@ -69,6 +74,7 @@ class TransportConfig:
     n_act: int = 8
     recovery: int = 0
     planner: str = "straight"
+    handoff: str = "fixed"
 
     def __post_init__(self):
         for name in ("rho_o", "rho_b"):
@@ -88,6 +94,8 @@ class TransportConfig:
                 raise ValueError(f"TransportConfig.{name} must be an int >= 1, got {value!r}")
         if self.planner not in PLANNERS:
             raise ValueError(f"TransportConfig.planner must be one of {PLANNERS}, got {self.planner!r}")
+        if self.handoff not in HANDOFFS:
+            raise ValueError(f"TransportConfig.handoff must be one of {HANDOFFS}, got {self.handoff!r}")
         if not (isinstance(self.recovery, int) and self.recovery >= 0):
             raise ValueError(f"TransportConfig.recovery must be an int >= 0, got {self.recovery!r}")
 

@@ -220,10 +220,11 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
                 est, est_t = loc.localize(o, sim), sim.t
             return apply_estimate(o, est)
 
-        planned = config.method == K.GLOVLA and config.transport.planner != "straight"
+        planned = config.method == K.GLOVLA and (config.transport.planner != "straight"
+                                                 or config.transport.handoff != "fixed")
         carried = target.object_name if target is not None and target.object_name else task.object_name
 
-        def observed(o):  # the localizer's centers; the planner's boxes when it plans
+        def observed(o):  # the localizer's centers; the boxes when the planner or the handoff reads them
             o = localized(o)
             return with_geometry(o, sim, sim.target if task.multi else carried, task.basket_name) if planned else o
 

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from glovla import constants as K
-from glovla.geometry import Rotation, basket_slots, rot_z, rotvec_between, xy_box_distance
+from glovla.control.handoff import FINGER_REACH_M, MIN_CLEARANCE_M, SHIFT_COST, shift_candidates
+from glovla.geometry import Rotation, basket_slots, rot_z, rotvec_between
 from glovla.gripper import LIBERO_CLOSE, LIBERO_OPEN
 from glovla.policies.base import BasePolicy
 
@@ -46,12 +47,12 @@ class ExpertConfig:
     descend_speed: float = 0.6  #: cap on |a| for the final descent onto the object
     pregrasp_above_top: float = 0.015  #: fingertips above the object top before the final descent, m
     tol_pregrasp_xy: float = 0.005
-    finger_reach_m: float = 0.05  #: half-distance between open fingertips incl. pads, m
+    finger_reach_m: float = FINGER_REACH_M  #: half-distance between open fingertips incl. pads, m
     max_grasp_width_m: float = 0.072  #: widest object extent the open gripper closes on, m
     #: fit margin per side, (max_grasp_width_m - extent) / 2, below which a grasp is penalized by
     #: the shortfall, m (why: docs/notes/expert.md)
     min_fit_margin_m: float = 0.005
-    min_clearance_m: float = 0.03  #: fingertip clearance to neighbours below which the expert yaws
+    min_clearance_m: float = MIN_CLEARANCE_M  #: fingertip clearance to neighbours below which the expert yaws
     k_rot: float = 0.6  #: gain holding the start orientation, a_rot = clip(k_rot * err / 0.5 rad)
     #: a start whose gripper axis is tilted from straight down by more than this (deg) is held
     #: level instead (its heading kept): LIBERO's own starts tilt ~3 deg and are held as they are;
@@ -225,17 +226,11 @@ class ScriptedExpert(BasePolicy):
             if width > c.max_grasp_width_m:
                 continue
             tight = max(c.min_fit_margin_m - (c.max_grasp_width_m - width) / 2.0, 0.0)
-            perp = np.array([-axis[1], axis[0]])
-            along = (corners - center) @ perp  # object extent across the fingers' closing line
-            for shift in (0.0, 0.01, -0.01, 0.02, -0.02, 0.03, -0.03):
-                if not (along.min() + 0.01 <= shift <= along.max() - 0.01) and shift != 0.0:
-                    continue
-                grasp = center + shift * perp
-                tips = [grasp + s * c.finger_reach_m * axis for s in (-1.0, 1.0)]
-                clearance = min((xy_box_distance(p, lo, hi) for p in tips for lo, hi in others), default=1.0)
-                score = min(clearance, c.min_clearance_m) - tight - 1e-3 * abs(dpsi) - 0.05 * abs(shift)
+            # the grasp-point shifts of glovla.control.handoff (GloVLA's clearance handoff uses them too)
+            for shift, vec, clearance in shift_candidates(center, axis, corners, others, c.finger_reach_m):
+                score = min(clearance, c.min_clearance_m) - tight - 1e-3 * abs(dpsi) - SHIFT_COST * abs(shift)
                 if score > best_score:
-                    best, best_score, best_shift = float(dpsi), score, shift * perp
+                    best, best_score, best_shift = float(dpsi), score, vec
         self.yaw_change = best
         self.grasp_shift = best_shift
         return best

@@ -1,0 +1,98 @@
+"""Clearance-aware grasp handoff (beyond the paper): slide rho_o sideways, away from neighbours.
+
+The paper's handoff point is a fixed object-centric offset, p^h_o = c_hat_o + delta_o (Eq. 7),
+and it names adaptive handoff selection as future work. Why we need it: the scripted expert does
+not grasp every object at its center. Where a neighbour stands within a gripper's width of the
+target, it slides its grasp point across the fingers' closing line so that the open fingertips
+clear the neighbour (cream cheese beside tomato sauce: 1.1 cm, in 5 of the first 10 official init
+states). The local grasp policy, started by the controller straight above the center, descends
+there and its gripper lands on the neighbour; those five are exactly the five init states where
+GloVLA's cream-cheese grasp fails ("grasp: no lift").
+
+The rule, shared with the expert (:class:`glovla.expert.scripted.ScriptedExpert` picks its grasp
+point by it), in the world xy plane, m:
+
+- ``axis``: the fingers' closing line (unit), ``n`` its normal;
+- candidates: grasp points g = c + s n for s in :data:`SHIFTS_M`, keeping only those at least
+  :data:`EDGE_M` inside the target's footprint along ``n`` (s = 0 is always a candidate);
+- the fingertips of a candidate: g -/+ ``finger_reach`` axis;
+- its clearance: the smallest xy distance from a fingertip to a neighbour's box;
+- its score: min(clearance, ``min_clearance``) - :data:`SHIFT_COST` |s| (the expert adds its yaw
+  and fit terms); the highest wins, the first in :data:`SHIFTS_M` order on a tie.
+
+So a target with no neighbour near (clearance >= ``min_clearance`` at s = 0) is never shifted.
+GloVLA applies the winning shift to rho_o once per approach (``TransportConfig.handoff =
+"clearance"``); the local policy then descends from there. It reads privileged geometry (the
+neighbours' and the target's boxes), as the clearance planner does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from glovla.geometry import Rotation, xy_box_distance
+
+#: lateral grasp-point shifts tried, in order, m
+SHIFTS_M = (0.0, 0.01, -0.01, 0.02, -0.02, 0.03, -0.03)
+#: a shifted grasp point stays this far inside the target's footprint along the shift, m
+EDGE_M = 0.01
+#: score cost per m of shift (prefer the center when clearances tie)
+SHIFT_COST = 0.05
+#: half-distance between the open fingertips incl. pads, m (the expert's ``finger_reach_m``)
+FINGER_REACH_M = 0.05
+#: fingertip clearance to a neighbour that counts as enough, m (the expert's ``min_clearance_m``)
+MIN_CLEARANCE_M = 0.03
+
+
+def shift_candidates(center_xy, axis_xy, corners_xy, others: Sequence, finger_reach: float = FINGER_REACH_M,
+                     ) -> Iterator[tuple[float, np.ndarray, float]]:
+    """The admissible grasp-point shifts: ``(s, s * n, clearance)`` in :data:`SHIFTS_M` order.
+
+    Args:
+        center_xy: the target's center, (2,) m.
+        axis_xy: the fingers' closing line, (2,) unit.
+        corners_xy: the target's footprint corners, (K, 2) m.
+        others: the neighbours' boxes, each ``(lo, hi)`` with at least xy, m.
+        finger_reach: half-distance between the open fingertips, m.
+    """
+    center = np.asarray(center_xy, dtype=float)[:2]
+    axis = np.asarray(axis_xy, dtype=float)[:2]
+    perp = np.array([-axis[1], axis[0]])
+    along = (np.asarray(corners_xy, dtype=float)[:, :2] - center) @ perp  # extent across the closing line
+    for shift in SHIFTS_M:
+        if not (along.min() + EDGE_M <= shift <= along.max() - EDGE_M) and shift != 0.0:
+            continue
+        grasp = center + shift * perp
+        tips = [grasp + s * finger_reach * axis for s in (-1.0, 1.0)]
+        clearance = min((xy_box_distance(p, np.asarray(lo)[:2], np.asarray(hi)[:2])
+                         for p in tips for lo, hi in others), default=1.0)
+        yield shift, shift * perp, clearance
+
+
+def clearance_shift(center_xy, axis_xy, corners_xy, others: Sequence, finger_reach: float = FINGER_REACH_M,
+                    min_clearance: float = MIN_CLEARANCE_M) -> np.ndarray:
+    """The best grasp-point shift for fingers along ``axis_xy`` (see the module), (2,) m."""
+    best, best_score = np.zeros(2), -np.inf
+    for s, vec, clearance in shift_candidates(center_xy, axis_xy, corners_xy, others, finger_reach):
+        score = min(clearance, min_clearance) - SHIFT_COST * abs(s)
+        if score > best_score:
+            best, best_score = vec, score
+    return best
+
+
+def finger_axis(eef_quat_xyzw) -> np.ndarray:
+    """The fingers' closing line in world xy, (2,) unit: the end effector's x axis (Panda's gripper
+    frame in robosuite opens its fingers along it)."""
+    x = Rotation.from_xyzw(eef_quat_xyzw).matrix()[:2, 0]
+    n = float(np.linalg.norm(x))
+    if n < 1e-6:
+        raise ValueError("the gripper points along world z sideways; its closing line has no xy direction")
+    return x / n
+
+
+def box_corners_xy(lo, hi) -> np.ndarray:
+    """The four xy corners of an axis-aligned box, (4, 2) m."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    return np.array([[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]])

@@ -1,0 +1,50 @@
+"""The clearance-aware grasp handoff on literal boxes (fingers along world y unless said)."""
+
+import numpy as np
+import pytest
+
+from glovla.control.handoff import box_corners_xy, clearance_shift, finger_axis, shift_candidates
+
+Y = np.array([0.0, 1.0])
+CREAM = box_corners_xy([-0.04, -0.0215, 0.0], [0.04, 0.0215, 0.018])  # 0.080 x 0.043 m box at the origin
+# a tall neighbour at +x beside one fingertip: fingertip (0, -0.05) is 0.024 m from it at s = 0
+NEAR = ([0.015, -0.10, 0.0], [0.08, -0.074, 0.076])
+
+
+def test_no_neighbour_means_no_shift():
+    np.testing.assert_array_equal(clearance_shift([0.0, 0.0], Y, CREAM, []), [0.0, 0.0])
+    far = [([0.3, 0.3, 0.0], [0.4, 0.4, 0.1])]
+    np.testing.assert_array_equal(clearance_shift([0.0, 0.0], Y, CREAM, far), [0.0, 0.0])
+
+
+def test_a_close_neighbour_slides_the_grasp_point_away_along_the_box():
+    shift = clearance_shift([0.0, 0.0], Y, CREAM, [NEAR])
+    # n = (-1, 0) for fingers along +y, so s > 0 moves to -x, away from the neighbour at +x
+    assert shift[0] < -0.005 and shift[1] == 0.0
+    cands = {s: c for s, _, c in shift_candidates([0.0, 0.0], Y, CREAM, [NEAR])}
+    assert cands[0.0] == pytest.approx(np.hypot(0.015, 0.024))  # the nearest corner of the neighbour
+    assert cands[0.02] > cands[0.0]
+
+
+def test_a_shift_stays_inside_the_target_footprint():
+    narrow = box_corners_xy([-0.012, -0.03, 0.0], [0.012, 0.03, 0.1])  # 2.4 cm across the closing line
+    assert [s for s, _, _ in shift_candidates([0.0, 0.0], Y, narrow, [NEAR])] == [0.0]
+    np.testing.assert_array_equal(clearance_shift([0.0, 0.0], Y, narrow, [NEAR]), [0.0, 0.0])
+
+
+def test_the_shift_is_across_the_fingers_whatever_their_heading():
+    x = np.array([1.0, 0.0])  # fingers along x (n = (0, 1)); the neighbour beside a fingertip at +y
+    near_y = ([-0.10, 0.015, 0.0], [-0.074, 0.08, 0.076])
+    cream_t = box_corners_xy([-0.0215, -0.04, 0.0], [0.0215, 0.04, 0.018])
+    shift = clearance_shift([0.0, 0.0], x, cream_t, [near_y])
+    assert shift[1] < -0.005 and shift[0] == 0.0
+
+
+def test_finger_axis_is_the_end_effectors_x_axis_in_xy():
+    np.testing.assert_allclose(finger_axis([0.0, 0.0, 0.0, 1.0]), [1.0, 0.0])
+    s = np.sin(np.pi / 4)
+    np.testing.assert_allclose(finger_axis([0.0, 0.0, s, s]), [0.0, 1.0], atol=1e-12)  # yaw 90 deg
+    # LIBERO's start: pointing down (180 deg about x) then turned: the axis keeps its xy heading
+    np.testing.assert_allclose(finger_axis([1.0, 0.0, 0.0, 0.0]), [1.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="no xy direction"):
+        finger_axis([0.0, s, 0.0, s])  # x axis turned onto world -z
