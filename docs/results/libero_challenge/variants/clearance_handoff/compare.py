@@ -1,0 +1,65 @@
+"""The clearance handoff against the main result, on the episodes both have.
+
+    python docs/results/libero_challenge/variants/clearance_handoff/compare.py MAIN_DIR VARIANT_DIR
+
+MAIN_DIR holds the main result's records (both methods, the paper's fixed handoff; e.g. the
+committed ``records/robust/challenge.jsonl.gz`` unpacked into ``DIR/records.jsonl``), VARIANT_DIR
+the variant's GloVLA records (``run.sh``). For every (scene, task, init state) the variant has and
+MAIN_DIR has for both methods, prints success per group (all, clean, each easy perturbation type,
+medium, hard) and per task: FullVLA and GloVLA from MAIN_DIR, GloVLA from VARIANT_DIR, and the
+variant's gap to FullVLA. Main records under transport settings other than today's defaults
+(that the evaluator would run again) are left out, and so are the variant's records under
+settings other than the defaults plus ``handoff=clearance``.
+"""
+
+import sys
+from collections import Counter
+
+from glovla.challenge import get_scene
+from glovla.evaluation.protocol import RecordStore, resolved_transport
+from glovla.evaluation.reuse import same_under_budgets
+
+MAIN = resolved_transport({})
+VARIANT = resolved_transport({"handoff": "clearance"})
+
+
+def under(r: dict, want: dict) -> bool:
+    have = {k: (r.get("transport_config") or {}).get(k, v) for k, v in MAIN.items()}
+    return have == want or same_under_budgets(r, have, want)
+
+
+def group_of(scene) -> str:
+    if scene in (None, "clean"):
+        return "clean"
+    spec = get_scene(scene)
+    return spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
+
+
+def main(main_dir: str, variant_dir: str) -> int:
+    base = {k[1:5]: v for k, v in RecordStore(main_dir).latest().items() if under(v, MAIN)}
+    var = {k[1:4]: v for k, v in RecordStore(variant_dir).latest().items()
+           if k[4] == "glovla" and under(v, VARIANT)}
+    keys = sorted((k for k in var if (*k, "fullvla") in base and (*k, "glovla") in base), key=str)
+    n, ok = Counter(), Counter()
+    for k in keys:
+        scene, task, _ = k
+        cols = {"fullvla": base[(*k, "fullvla")], "glovla": base[(*k, "glovla")], "clearance": var[k]}
+        for col, r in cols.items():
+            for g in ("all", group_of(scene), f"task {task}"):
+                n[(g, col)] += 1
+                ok[(g, col)] += bool(r["success"]) and not r.get("error")
+    groups = sorted({g for g, _ in n}, key=lambda g: (g != "all", g.startswith("task"), g))
+    print(f"{len(keys)} episodes (scene, task, init state) in both")
+    print(f"{'group':<26} {'episodes':>8} {'FullVLA':>8} {'GloVLA':>8} {'+clear':>8} {'gap':>7}")
+    for g in groups:
+        e = n[(g, "clearance")]
+        rate = {c: 100 * ok[(g, c)] / e for c in ("fullvla", "glovla", "clearance")}
+        print(f"{g:<26} {e:>8} {rate['fullvla']:>7.1f}% {rate['glovla']:>7.1f}% {rate['clearance']:>7.1f}% "
+              f"{rate['clearance'] - rate['fullvla']:>+7.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    sys.exit(main(*sys.argv[1:]))
