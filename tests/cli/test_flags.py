@@ -92,6 +92,9 @@ def test_overrides_are_typed_by_the_default_and_validated():
     assert parse_overrides(TransportConfig, "--transport", ["planner=clearance"]) == {"planner": "clearance"}
     with pytest.raises(ValueError, match="--transport: .*planner must be one of"):
         parse_overrides(TransportConfig, "--transport", ["planner=rrt"])
+    assert parse_overrides(TransportConfig, "--transport", ["handoff=clearance"]) == {"handoff": "clearance"}
+    with pytest.raises(ValueError, match="--transport: .*handoff must be one of"):
+        parse_overrides(TransportConfig, "--transport", ["handoff=learned"])
 
 
 # -- the commands' flags are their configs' fields ---------------------------------------------

@@ -210,7 +210,8 @@ LOCALIZER_HELP = ("GloVLA's object localization (c_hat): privileged (the simulat
                   "noisy:SIGMA_CM (seeded bias + jitter), depth (segmentation render + RGB-D back-projection), "
                   "learned / learned:CKPT_DIR (our small network on the agentview RGB; glovla localizer train) "
                   "or segmenter://HOST:PORT (masks from a segmentation server)")
-TRANSPORT_HELP = "transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150"
+TRANSPORT_HELP = ("transport-controller overrides, e.g. z_p=0.2 rho_o=0.01,0 epsilon=0.02 N_trans=150; "
+                  "beyond the paper: planner=clearance, handoff=clearance, recovery=K")
 
 
 def register(sub) -> None:
