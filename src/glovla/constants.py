@@ -27,10 +27,12 @@ PROMPT = "prompt"  #: str, the language instruction
 TRUE_OBJECT_CENTER = "true_object_center"
 TRUE_BASKET_CENTER = "true_basket_center"
 #: (N, 2, 3) float, m: lower and upper corners of every object's collision box except the target's
-#: and the basket's (the obstacles of the clearance planner; only with ``planner=clearance``)
+#: and the basket's (the obstacles of the clearance planner and handoff; only when one of them is on)
 OBSTACLES = "obstacles"
 #: (2, 3) float, m: lower and upper corners of the target's collision box (the carried extent)
 OBJECT_BOUNDS = "object_bounds"
+#: (2, 3) float, m: lower and upper corners of the basket's collision box (its rim is the top)
+BASKET_BOUNDS = "basket_bounds"
 #: Multi-object tasks only (:attr:`glovla.sim.tasks.TaskSpec.multi`): (N, 3) float, m, the centers
 #: of the N targets in the task's order, and (N,) bool, whether LIBERO's ``In`` predicate of the
 #: goal holds for each target now (the task's success is all of them)

@@ -48,3 +48,15 @@ def test_finger_axis_is_the_end_effectors_x_axis_in_xy():
     np.testing.assert_allclose(finger_axis([1.0, 0.0, 0.0, 0.0]), [1.0, 0.0], atol=1e-12)
     with pytest.raises(ValueError, match="no xy direction"):
         finger_axis([0.0, s, 0.0, s])  # x axis turned onto world -z
+
+
+def test_the_release_height_lifts_a_tall_carried_object_clear_of_the_rim_and_keeps_z_p_otherwise():
+    from glovla.control.handoff import RELEASE_ABOVE_RIM_M, release_height
+
+    assert RELEASE_ABOVE_RIM_M == pytest.approx(0.05)
+    # basket center z 0.07, rim 0.141; a carton hanging 0.103 m under the hand
+    z = release_height(0.18, 0.07, 0.141, ee_z=0.258, object_bottom_z=0.155)
+    assert z == pytest.approx(0.141 + 0.05 + 0.103 - 0.07)  # 0.224: its bottom 5 cm above the rim
+    assert release_height(0.18, 0.07, 0.141, 0.258, 0.155, clearance=0.035) == pytest.approx(0.209)
+    # a can hanging 0.04 m under the hand: z_p = 0.18 already leaves 0.18 + 0.07 - 0.04 - 0.141 = 6.9 cm
+    assert release_height(0.18, 0.07, 0.141, ee_z=0.25, object_bottom_z=0.21) == 0.18

@@ -290,3 +290,32 @@ def test_the_clearance_handoff_needs_the_boxes_and_the_setting_is_checked():
         step(policy, obs(FAR))
     with pytest.raises(ValueError, match="handoff must be one of"):
         TransportConfig(handoff="adaptive")
+
+
+def test_the_release_place_height_is_set_by_the_object_in_hand_on_entry_into_transport():
+    from glovla.constants import BASKET_BOUNDS, OBJECT_BOUNDS
+
+    def carrying(eef, below):  # the object hangs ``below`` m under the hand; basket rim at z 0.10
+        o = obs(eef, LIFTED)
+        return {**o, OBJECT_BOUNDS: np.array([[-0.03, -0.03, eef[2] - below], [0.03, 0.03, eef[2]]]),
+                BASKET_BOUNDS: np.array([[0.2, -0.1, 0.0], [0.4, 0.1, 0.10]])}
+
+    policy, _, _ = make(place_height="release")
+    step(policy, obs(AT_OBJECT))  # -> grasp
+    step(policy, carrying((0.0, 0.0, 0.2), 0.18))  # lifted -> trans; z_p measured now
+    # max(0.15, 0.10 + 0.05 + 0.18 - 0.05) = 0.28 above the basket center (0.05)
+    a = step(policy, carrying((0.3, 0.0, 0.2), 0.18))
+    assert a[2] == pytest.approx(1.0)  # up toward z 0.33, not down to 0.20
+    step(policy, carrying((0.3, 0.0, 0.33), 0.18))
+    assert policy.mode == "place"
+    assert policy.handoffs[-1]["z_p"] == pytest.approx(0.28)
+    assert policy.handoffs[-1]["target"] == pytest.approx([0.3, 0.0, 0.33])
+    short, _, _ = make(place_height="release")  # a short object keeps the fixed z_p (0.15 here)
+    step(short, obs(AT_OBJECT))
+    step(short, carrying((0.0, 0.0, 0.2), 0.03))
+    step(short, carrying(AT_BASKET, 0.03))
+    assert short.mode == "place" and short.handoffs[-1]["z_p"] == pytest.approx(0.15)
+    with pytest.raises(KeyError, match="place_height 'release' needs obs"):
+        p, _, _ = make(place_height="release")
+        step(p, obs(AT_OBJECT))
+        step(p, obs((0.0, 0.0, 0.2), LIFTED))

@@ -163,3 +163,19 @@ def test_the_clearance_handoff_slides_away_from_the_neighbour_the_expert_avoids(
         np.testing.assert_allclose(shifts[init], ex.grasp_shift, atol=1e-4)
     assert not shifts[0].any()
     assert abs(shifts[1][0]) == pytest.approx(0.01, abs=1e-4) and abs(shifts[1][1]) < 1e-3
+
+
+def test_the_release_place_height_carries_a_tall_carton_higher_and_a_can_at_z_p(sim):
+    """Orange juice's carton hangs ~0.1 m under the hand: z_p rises until its bottom is 5 cm over
+    the basket rim (where the demos release); alphabet soup's can stays at (or within a few mm
+    of) the fixed z_p."""
+    cfg = EpisodeConfig(method="glovla", transport=TransportConfig(place_height="release"), max_steps=120)
+    z = {}
+    for task in ("orange_juice", "alphabet_soup"):
+        rec = run_episode(sim, task, 0, _oracles(sim), cfg)
+        assert rec["error"] is None, rec["traceback"]
+        place = [h for h in rec["handoffs"] if h["mode"] == "trans"][0]
+        z[task] = place["z_p"]
+        np.testing.assert_allclose(place["target"][2] - place["center"][2], z[task], atol=1e-9)
+    assert z["alphabet_soup"] == pytest.approx(TransportConfig().z_p, abs=0.005)  # hangs ~0.06 m: at z_p
+    assert 0.21 < z["orange_juice"] < 0.25  # the demos release the carton at 0.236 +- 0.008 m

@@ -1,4 +1,5 @@
-"""Clearance-aware grasp handoff (beyond the paper): slide rho_o sideways, away from neighbours.
+"""Handoffs where the expert's demos are (beyond the paper): a clearance-aware grasp handoff that
+slides rho_o sideways, away from neighbours, and a place height set by the carried object.
 
 The paper's handoff point is a fixed object-centric offset, p^h_o = c_hat_o + delta_o (Eq. 7),
 and it names adaptive handoff selection as future work. Why we need it: the scripted expert does
@@ -24,6 +25,13 @@ So a target with no neighbour near (clearance >= ``min_clearance`` at s = 0) is 
 GloVLA applies the winning shift to rho_o once per approach (``TransportConfig.handoff =
 "clearance"``); the local policy then descends from there. It reads privileged geometry (the
 neighbours' and the target's boxes), as the clearance planner does.
+
+The place height (``TransportConfig.place_height = "release"``, :func:`release_height`): the
+expert's demos release every object with its bottom about 5 cm above the basket rim, whatever its
+height; the fixed z_p = 0.18 m above the basket center leaves a tall carton's bottom 1.4 cm above
+the rim, below every demo, and there the carton can stay on an open fingertip after the release
+(orange juice: 5 of 10 clean episodes). The release height raises z_p, once per transport, so that the
+carried object's bottom is :data:`RELEASE_ABOVE_RIM_M` above the rim; shorter objects keep z_p.
 """
 
 from __future__ import annotations
@@ -44,6 +52,9 @@ SHIFT_COST = 0.05
 FINGER_REACH_M = 0.05
 #: fingertip clearance to a neighbour that counts as enough, m (the expert's ``min_clearance_m``)
 MIN_CLEARANCE_M = 0.03
+#: the carried object's bottom above the basket rim where the expert's demos release it, m:
+#: 5.2 +- 0.9 cm over 500 place clips, 4.9-5.4 cm per task (docs/results/diagnostics/release_clearance.py)
+RELEASE_ABOVE_RIM_M = 0.05
 
 
 def shift_candidates(center_xy, axis_xy, corners_xy, others: Sequence, finger_reach: float = FINGER_REACH_M,
@@ -96,3 +107,16 @@ def box_corners_xy(lo, hi) -> np.ndarray:
     """The four xy corners of an axis-aligned box, (4, 2) m."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     return np.array([[lo[0], lo[1]], [hi[0], lo[1]], [lo[0], hi[1]], [hi[0], hi[1]]])
+
+
+def release_height(z_p: float, basket_center_z: float, rim_z: float, ee_z: float, object_bottom_z: float,
+                   clearance: float = RELEASE_ABOVE_RIM_M) -> float:
+    """The place approach height, m above the basket center: ``z_p`` or, if higher, the height at
+    which the carried object's bottom is ``clearance`` above the rim,
+
+        max(z_p, rim_z + clearance + (ee_z - object_bottom_z) - basket_center_z).
+
+    All heights world z in m; ``ee_z - object_bottom_z`` is how far the object hangs under the hand.
+    """
+    below = float(ee_z) - float(object_bottom_z)
+    return max(float(z_p), float(rim_z) + float(clearance) + below - float(basket_center_z))

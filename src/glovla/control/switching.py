@@ -43,6 +43,10 @@ Clearance-aware grasp handoff (beyond the paper; ``TransportConfig.handoff = "cl
 entry into app, rho_o gains the lateral shift of :func:`glovla.control.handoff.clearance_shift`
 (from ``obs[OBSTACLES]``, ``obs[OBJECT_BOUNDS]`` and the gripper's heading), which keeps the open
 fingertips off the target's neighbours; the grasp handoff's record carries it as ``shift`` (m).
+Release place height (beyond the paper; ``TransportConfig.place_height = "release"``): on each
+entry into trans, z_p becomes :func:`glovla.control.handoff.release_height` of the object then in
+the hand (``obs[OBJECT_BOUNDS]``, ``obs[BASKET_BOUNDS]``); the place handoff's record carries it
+as ``z_p`` (m).
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ import enum
 import numpy as np
 
 from glovla.constants import (
+    BASKET_BOUNDS,
     BASKET_CENTER,
     EEF_POS,
     EEF_QUAT,
@@ -62,7 +67,7 @@ from glovla.constants import (
     TRUE_OBJECT_CENTER,
 )
 from glovla.control.chunking import ChunkBroker
-from glovla.control.handoff import box_corners_xy, clearance_shift, finger_axis
+from glovla.control.handoff import box_corners_xy, clearance_shift, finger_axis, release_height
 from glovla.control.planning import PlannerConfig, clearance_path
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
 from glovla.policies.base import Policy
@@ -155,6 +160,7 @@ class HybridPolicy:
         self._path: list[np.ndarray] | None = None
         self._wp = 0
         self._shift: np.ndarray | None = None  # the clearance handoff's shift, chosen on app entry
+        self._z_p: float | None = None  # the release place height, chosen on trans entry
 
     @property
     def done(self) -> bool:
@@ -172,7 +178,23 @@ class HybridPolicy:
         """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""
         if self.mode is Mode.APP:
             return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o() + self._grasp_shift(obs))
-        return handoff_position(_vec3(obs, BASKET_CENTER), self.config.delta_b())
+        delta_b = self.config.delta_b()
+        delta_b[2] = self._place_z(obs)
+        return handoff_position(_vec3(obs, BASKET_CENTER), delta_b)
+
+    def _place_z(self, obs: dict) -> float:
+        """z_p, or the release height of the object in hand (m above the basket center)."""
+        if self.config.place_height == "fixed":
+            return self.config.z_p
+        if self._z_p is None:
+            for key in (OBJECT_BOUNDS, BASKET_BOUNDS):
+                if key not in obs:
+                    raise KeyError(f"place_height 'release' needs obs[{key!r}] (the episode runner adds it)")
+            obj_lo = np.asarray(obs[OBJECT_BOUNDS], float)[0]
+            rim = float(np.asarray(obs[BASKET_BOUNDS], float)[1][2])
+            self._z_p = release_height(self.config.z_p, float(_vec3(obs, BASKET_CENTER)[2]), rim,
+                                       float(_vec3(obs, EEF_POS)[2]), float(obj_lo[2]))
+        return self._z_p
 
     def _grasp_shift(self, obs: dict) -> np.ndarray:
         """The clearance handoff's lateral shift of rho_o, (3,) m (zero with the fixed handoff)."""
@@ -276,6 +298,8 @@ class HybridPolicy:
                 }
                 if self.mode is Mode.APP and self._shift is not None:
                     handoff["shift"] = self._shift[:2].tolist()
+                if self.mode is Mode.TRANS and self._z_p is not None:
+                    handoff["z_p"] = self._z_p
                 true_key = TRUE_OBJECT_CENTER if self.mode is Mode.APP else TRUE_BASKET_CENTER
                 if true_key in obs:  # a localizer's estimate: keep its error ||c_hat_j - c_j|| (Eq. 12)
                     truth = _vec3(obs, true_key)
@@ -296,6 +320,8 @@ class HybridPolicy:
             self._path = None  # a controller mode plans its own path on entry
             if self.mode is Mode.APP:
                 self._shift = None  # a re-approach chooses its handoff again (the object may have moved)
+            if self.mode is Mode.TRANS:
+                self._z_p = None  # measured with the object in the hand now
             for b in self._brokers.values():  # a learned mode re-queries its policy on entry
                 b.clear()
             self.mode_timeline.append((self.t, self.mode.value))

@@ -19,6 +19,8 @@ from glovla.gripper import paper_to_libero
 PLANNERS = ("straight", "clearance")
 #: ``TransportConfig.handoff`` values
 HANDOFFS = ("fixed", "clearance")
+#: ``TransportConfig.place_height`` values
+PLACE_HEIGHTS = ("fixed", "release")
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,10 @@ class TransportConfig:
         handoff: how rho_o is chosen: ``fixed`` (the paper's fixed offset, Eq. 7) or ``clearance``
             (rho_o plus a lateral shift that keeps the open fingertips off the target's neighbours,
             chosen once per approach, :mod:`glovla.control.handoff`; beyond the paper).
+        place_height: how z_p is chosen: ``fixed`` (Eq. 7) or ``release`` (at least high enough
+            that the carried object's bottom is the expert's release clearance above the basket
+            rim, measured once per transport, :func:`glovla.control.handoff.release_height`;
+            beyond the paper).
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
@@ -75,6 +81,7 @@ class TransportConfig:
     recovery: int = 0
     planner: str = "straight"
     handoff: str = "fixed"
+    place_height: str = "fixed"
 
     def __post_init__(self):
         for name in ("rho_o", "rho_b"):
@@ -96,8 +103,16 @@ class TransportConfig:
             raise ValueError(f"TransportConfig.planner must be one of {PLANNERS}, got {self.planner!r}")
         if self.handoff not in HANDOFFS:
             raise ValueError(f"TransportConfig.handoff must be one of {HANDOFFS}, got {self.handoff!r}")
+        if self.place_height not in PLACE_HEIGHTS:
+            raise ValueError(f"TransportConfig.place_height must be one of {PLACE_HEIGHTS}, got {self.place_height!r}")
         if not (isinstance(self.recovery, int) and self.recovery >= 0):
             raise ValueError(f"TransportConfig.recovery must be an int >= 0, got {self.recovery!r}")
+
+    @property
+    def reads_geometry(self) -> bool:
+        """Whether the switching policy reads the scene's boxes (obs[OBSTACLES], [OBJECT_BOUNDS],
+        [BASKET_BOUNDS]): the clearance planner, the clearance handoff or the release height."""
+        return self.planner != "straight" or self.handoff != "fixed" or self.place_height != "fixed"
 
     def delta_o(self) -> np.ndarray:
         """Grasp handoff offset delta_o = (rho_o, z_g), (3,) m."""

@@ -152,14 +152,16 @@ class ContactCounter:
 
 
 def with_geometry(obs: dict, sim: LiberoSim, target_name: str, basket_name: str) -> dict:
-    """``obs`` plus the collision boxes the clearance planner reads (:data:`K.OBSTACLES`,
-    :data:`K.OBJECT_BOUNDS`; privileged geometry, as a robot's depth map would give it)."""
+    """``obs`` plus the collision boxes the clearance planner and handoffs read (:data:`K.OBSTACLES`,
+    :data:`K.OBJECT_BOUNDS`, :data:`K.BASKET_BOUNDS`; privileged geometry, as a robot's depth map
+    would give it)."""
     data = sim.raw_env.env.sim.data
     boxes = sim.body_boxes()
     out = dict(obs)
     out[K.OBSTACLES] = np.array([np.stack(b.bounds(data)) for n, b in boxes.items()
                                  if n not in (target_name, basket_name)]).reshape(-1, 2, 3)
     out[K.OBJECT_BOUNDS] = np.stack(boxes[target_name].bounds(data))
+    out[K.BASKET_BOUNDS] = np.stack(boxes[basket_name].bounds(data))
     return out
 
 
@@ -220,8 +222,7 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
                 est, est_t = loc.localize(o, sim), sim.t
             return apply_estimate(o, est)
 
-        planned = config.method == K.GLOVLA and (config.transport.planner != "straight"
-                                                 or config.transport.handoff != "fixed")
+        planned = config.method == K.GLOVLA and config.transport.reads_geometry
         carried = target.object_name if target is not None and target.object_name else task.object_name
 
         def observed(o):  # the localizer's centers; the boxes when the planner or the handoff reads them

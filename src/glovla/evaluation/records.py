@@ -50,7 +50,8 @@ class EpisodeRecord:
     Controller log (GloVLA; FullVLA has its one mode): ``steps_per_mode`` (``{mode: steps}``),
     ``mode_timeline`` (``[t, mode]`` at each mode entry), ``handoffs`` (per controller exit:
     ``p_ee``, ``target``, ``center`` in m, ``error`` and ``center_distance`` in m, ``guard``; the
-    grasp handoff's ``shift``, (2,) m, with the clearance handoff),
+    grasp handoff's ``shift``, (2,) m, with the clearance handoff; the place handoff's ``z_p``, m,
+    with the release place height),
     ``exits`` (per mode exit: ``t``, ``mode``, ``guard``), ``retries`` (local recovery: ``t``,
     ``mode``, ``check``, ``to``; empty unless ``recovery`` > 0), ``paths`` (the clearance
     planner's plans: ``t``, ``mode``, ``waypoints`` in m; empty with the straight law).
