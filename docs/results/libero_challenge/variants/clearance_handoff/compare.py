@@ -1,6 +1,6 @@
 """The clearance handoff against the main result, on the episodes both have.
 
-    python docs/results/libero_challenge/variants/clearance_handoff/compare.py MAIN_DIR VARIANT_DIR
+    python docs/results/libero_challenge/variants/clearance_handoff/compare.py MAIN_DIR VARIANT_DIR [NAME=VALUE ...]
 
 MAIN_DIR holds the main result's records (both methods, the paper's fixed handoff; e.g. the
 committed ``records/robust/challenge.jsonl.gz`` unpacked into ``DIR/records.jsonl``), VARIANT_DIR
@@ -9,7 +9,8 @@ MAIN_DIR has for both methods, prints success per group (all, clean, each easy p
 medium, hard) and per task: FullVLA and GloVLA from MAIN_DIR, GloVLA from VARIANT_DIR, and the
 variant's gap to FullVLA. Main records under transport settings other than today's defaults
 (that the evaluator would run again) are left out, and so are the variant's records under
-settings other than the defaults plus ``handoff=clearance``.
+settings other than the defaults plus the overrides given (default ``handoff=clearance``; both
+handoffs: ``handoff=clearance place_height=release``).
 """
 
 import sys
@@ -20,7 +21,6 @@ from glovla.evaluation.protocol import RecordStore, resolved_transport
 from glovla.evaluation.reuse import same_under_budgets
 
 MAIN = resolved_transport({})
-VARIANT = resolved_transport({"handoff": "clearance"})
 
 
 def under(r: dict, want: dict) -> bool:
@@ -35,10 +35,11 @@ def group_of(scene) -> str:
     return spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
 
 
-def main(main_dir: str, variant_dir: str) -> int:
+def main(main_dir: str, variant_dir: str, *overrides: str) -> int:
+    variant = resolved_transport(dict(o.split("=", 1) for o in (overrides or ("handoff=clearance",))))
     base = {k[1:5]: v for k, v in RecordStore(main_dir).latest().items() if under(v, MAIN)}
     var = {k[1:4]: v for k, v in RecordStore(variant_dir).latest().items()
-           if k[4] == "glovla" and under(v, VARIANT)}
+           if k[4] == "glovla" and under(v, variant)}
     keys = sorted((k for k in var if (*k, "fullvla") in base and (*k, "glovla") in base), key=str)
     n, ok = Counter(), Counter()
     for k in keys:
@@ -50,7 +51,7 @@ def main(main_dir: str, variant_dir: str) -> int:
                 ok[(g, col)] += bool(r["success"]) and not r.get("error")
     groups = sorted({g for g, _ in n}, key=lambda g: (g != "all", g.startswith("task"), g))
     print(f"{len(keys)} episodes (scene, task, init state) in both")
-    print(f"{'group':<26} {'episodes':>8} {'FullVLA':>8} {'GloVLA':>8} {'+clear':>8} {'gap':>7}")
+    print(f"{'group':<26} {'episodes':>8} {'FullVLA':>8} {'GloVLA':>8} {'variant':>8} {'gap':>7}")
     for g in groups:
         e = n[(g, "clearance")]
         rate = {c: 100 * ok[(g, c)] / e for c in ("fullvla", "glovla", "clearance")}
@@ -60,6 +61,6 @@ def main(main_dir: str, variant_dir: str) -> int:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    if len(sys.argv) < 3:
         sys.exit(__doc__)
     sys.exit(main(*sys.argv[1:]))

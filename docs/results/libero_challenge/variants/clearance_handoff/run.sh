@@ -7,18 +7,22 @@
 #
 #   bash docs/results/libero_challenge/variants/clearance_handoff/run.sh OUT [STAGE...]
 #
+# TRANSPORT (default "handoff=clearance") holds the --transport overrides; both handoffs of the
+# README's section: TRANSPORT="handoff=clearance place_height=release".
+#
 # Cost on 2 cores (2 workers, estimate from ~3 s per GloVLA episode and worker): clean1 100
 # episodes ~3 min, easy0 300 ~8 min, challenge 2500 ~1.1 h, clean5 500 ~13 min.
 set -euo pipefail
 OUT=${1:?usage: run.sh OUT [STAGE...]}; shift || true
 STAGES=${*:-"clean1 easy0 challenge clean5"}
 G=${GLOVLA:-glovla}
+read -r -a TRANSPORT_ARGS <<< "${TRANSPORT:-handoff=clearance}"
 P=src/glovla/assets/policies/libero_object
 mkdir -p "$OUT"
 git rev-parse HEAD >> "$OUT/revision.txt"
 glovla_clearance() {  # glovla_clearance OUT_DIR ARGS...; exit 3 (some episodes errored) goes on
   local dir=$1 rc=0; shift
-  $G eval --method glovla --policy "ckpt:$P" --transport handoff=clearance --workers 2 --out "$dir" "$@" || rc=$?
+  $G eval --method glovla --policy "ckpt:$P" --transport "${TRANSPORT_ARGS[@]}" --workers 2 --out "$dir" "$@" || rc=$?
   [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
 }
 for s in $STAGES; do
