@@ -108,6 +108,10 @@ SUITES: dict[str, SuiteSpec] = {
     # Two-object tasks on LIBERO-Object's scenes (glovla.sim.tasks): LIBERO-Object's files and
     # settings, with LIBERO-10's step limit (its two-object basket tasks are official there).
     "libero_object_pairs": dataclasses.replace(_LIBERO_OBJECT, name="libero_object_pairs", max_steps=520),
+    # LIBERO-10's own two-object basket tasks (another scene: a living-room table), its files and
+    # its step limit (openpi's and LeRobot's LIBERO-10 evaluations: 520)
+    "libero_10": dataclasses.replace(_LIBERO_OBJECT, name="libero_10", bddl_folder="libero_10",
+                                     init_folder="libero_10", max_steps=520),
 }
 
 

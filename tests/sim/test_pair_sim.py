@@ -94,3 +94,13 @@ def test_a_pair_demo_is_cut_into_one_grasp_and_one_place_clip_per_target(tmp_pat
         assert f["data/demo_1"].attrs["t0"] >= rows[0]["t_p1"]
     ep = load_episodes([path])  # a FullVLA trains on the whole pair demo, with the pair's instruction
     assert ep.instructions == ["put both the milk and the cream cheese box in the basket"]
+
+
+def test_libero_10_s_own_basket_task_loads_with_its_goal_and_the_expert_solves_it(sim):
+    task = "libero_10:alphabet_soup+cream_cheese"
+    obs = sim.reset(task, 1)
+    assert obs[K.PROMPT] == "put both the alphabet soup and the cream cheese box in the basket"
+    assert obs[K.PLACED].tolist() == [False, False] and not sim.success()
+    assert obs[K.OBJECT_CENTER][2] > 0.3  # on the living-room table, not the floor
+    result, _ = run_expert_episode(sim, task, 1, seed=0)
+    assert result["success"] and result["targets_started"] == 2

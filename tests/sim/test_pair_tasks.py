@@ -81,3 +81,29 @@ def test_the_rewritten_goal_needs_every_target_in_the_basket():
 def test_a_task_list_expands_pairs_and_mixes_with_single_tasks():
     tasks = RunConfig(tasks=("ketchup", "pairs")).task_list()
     assert tasks[0] is get_task("ketchup") and tasks[1:] == list(PAIR_TASKS)
+
+
+def test_libero_10_s_basket_tasks_use_their_own_files_unchanged():
+    from glovla.sim.libero_setup import libero_path, setup_libero
+    from glovla.sim.tasks import LIBERO10_BASKET_TASKS, TASK_GROUPS
+
+    assert TASK_GROUPS["libero10_basket"] == LIBERO10_BASKET_TASKS
+    assert [t.index for t in LIBERO10_BASKET_TASKS] == [0, 1, 7]  # their places in LIBERO-10's order
+    assert [t.instruction for t in LIBERO10_BASKET_TASKS] == [
+        "put both the alphabet soup and the tomato sauce in the basket",
+        "put both the cream cheese box and the butter in the basket",
+        "put both the alphabet soup and the cream cheese box in the basket",
+    ]
+    setup_libero()
+    for t in LIBERO10_BASKET_TASKS:
+        assert t.suite == "libero_10" and t.multi and t.scene_task is None
+        assert get_task(t.short_name) is get_task(t.name) is get_task(t.instruction) is t
+        text = (Path(libero_path("bddl_files")) / t.bddl_file).read_text()
+        assert t.bddl(text) == text  # official: nothing rewritten
+        goal = text[text.index("(:goal"):]
+        assert [o for o in re.findall(r"\(In (\w+) basket_1_contain_region\)", goal)] == list(t.targets)
+        assert f"(:language {t.instruction})" in text
+        assert (Path(libero_path("init_states")) / t.init_states_file).is_file()
+    assert get_suite("libero_10").max_steps == 520
+    with pytest.raises(KeyError, match="libero10_basket"):
+        get_task("libero_10:milk+butter")

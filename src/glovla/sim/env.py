@@ -283,7 +283,7 @@ class LiberoSim:
         if self._env is not None:
             self.close()
         bddl = f"{libero_path('bddl_files')}/{task.bddl_file}"
-        if task.multi:  # the scene task's BDDL with this task's goal (glovla.sim.tasks)
+        if task.scene_task is not None:  # the scene task's BDDL with this task's goal (glovla.sim.tasks)
             bddl = _write_bddl(task.bddl(Path(bddl).read_text(encoding="utf-8")), f"{task.name}.bddl")
         if scene is not None:
             bddl = _write_scene_bddl(scene, bddl)

@@ -13,6 +13,11 @@ conjunction, ``(And (In a basket_1_contain_region) (In b basket_1_contain_region
 LIBERO's success predicate needs both in the basket. The instruction is phrased as LIBERO-10's
 two-object basket tasks are ("put both the alphabet soup and the cream cheese box in the
 basket"). The step limit is LIBERO-10's (520), the official limit of those tasks.
+
+**LIBERO-10's own two-object basket tasks** (suite ``libero_10``, names ``libero_10:<a>+<b>``;
+``libero10_basket`` names all three): their official BDDL, goal, init states and step limit,
+unchanged. They live in other scenes (objects on a living-room table, another camera view), so
+LIBERO-Object policies meet them out of distribution.
 """
 
 from __future__ import annotations
@@ -97,10 +102,10 @@ class TaskSpec:
         return f"pick up the {object_category(object_name).replace('_', ' ')}"
 
     def bddl(self, source: str) -> str:
-        """The task's BDDL from its scene task's text ``source``: unchanged for a single-object
-        task; for a multi-object task the language, the objects of interest and the goal
-        rewritten (LIBERO's ``In`` predicate once per target, in an ``And``)."""
-        if not self.multi:
+        """The task's BDDL from its scene task's text ``source``: unchanged for a task with its
+        own BDDL; for a task on another task's scene the language, the objects of interest and
+        the goal rewritten (LIBERO's ``In`` predicate once per target, in an ``And``)."""
+        if self.scene_task is None:
             return source
         region = f"{self.basket_name}_contain_region"
         goal = "(And " + " ".join(f"(In {o} {region})" for o in self.targets) + ")"
@@ -174,8 +179,35 @@ def _pair_task(index: int, first: TaskSpec, second: str) -> TaskSpec:
 #: The two-object tasks (suite ``libero_object_pairs``), pair k on LIBERO-Object task k's scene.
 PAIR_TASKS: tuple[TaskSpec, ...] = tuple(_pair_task(i, t, s) for i, (t, s) in enumerate(zip(TASKS, _SECOND)))
 
+#: LIBERO-10's two-object basket tasks: (LIBERO name, first target, second target)
+_LIBERO10_BASKET = (
+    ("LIVING_ROOM_SCENE2_put_both_the_alphabet_soup_and_the_tomato_sauce_in_the_basket", "alphabet_soup",
+     "tomato_sauce"),
+    ("LIVING_ROOM_SCENE2_put_both_the_cream_cheese_box_and_the_butter_in_the_basket", "cream_cheese", "butter"),
+    ("LIVING_ROOM_SCENE1_put_both_the_alphabet_soup_and_the_cream_cheese_box_in_the_basket", "alphabet_soup",
+     "cream_cheese"),
+)
+
+
+def _libero10_task(index: int, name: str, a: str, b: str) -> TaskSpec:
+    return TaskSpec(
+        suite="libero_10",
+        index=index,
+        short_name=f"libero_10:{a}+{b}",
+        name=name,
+        instruction=name.split("_", 3)[3].replace("_", " "),  # after LIVING_ROOM_SCENEk_
+        object_name=f"{a}_1",
+        basket_name="basket_1",
+        objects=(f"{a}_1", f"{b}_1"),
+    )
+
+
+#: LIBERO-10's two-object basket tasks (suite ``libero_10``; their LIBERO-10 indices 0, 1, 7).
+LIBERO10_BASKET_TASKS: tuple[TaskSpec, ...] = tuple(
+    _libero10_task(i, *row) for i, row in zip((0, 1, 7), _LIBERO10_BASKET))
+
 #: Names that stand for several tasks in a task list.
-TASK_GROUPS: dict[str, tuple[TaskSpec, ...]] = {"pairs": PAIR_TASKS}
+TASK_GROUPS: dict[str, tuple[TaskSpec, ...]] = {"pairs": PAIR_TASKS, "libero10_basket": LIBERO10_BASKET_TASKS}
 
 
 def task_names() -> list[str]:
@@ -197,12 +229,13 @@ def get_task(key: int | str | TaskSpec) -> TaskSpec:
             return TASKS[i]
         raise UnknownNameError(f"task index {i} out of range 0..{len(TASKS) - 1}")
     k = str(key).strip()
-    for t in (*TASKS, *PAIR_TASKS):
+    for t in (*TASKS, *PAIR_TASKS, *LIBERO10_BASKET_TASKS):
         if k in (t.short_name, t.name, t.instruction):
             return t
     raise UnknownNameError(
         f"unknown task {key!r}; valid tasks: indices 0..{len(TASKS) - 1} or one of {task_names()}, "
-        f"or a two-object task (one of {[t.short_name for t in PAIR_TASKS]}, or 'pairs' for all)"
+        f"or a two-object task (one of {[t.short_name for t in PAIR_TASKS]}, or 'pairs' for all), "
+        f"or one of LIBERO-10's ({[t.short_name for t in LIBERO10_BASKET_TASKS]}, 'libero10_basket' for all)"
     )
 
 
