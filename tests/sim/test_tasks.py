@@ -38,9 +38,11 @@ def test_suite_table_holds_official_settings():
     s = get_suite("libero_object")
     assert (s.max_steps, s.warmup_steps, s.control_hz, s.num_init_states) == (280, 10, 20, 50)
     assert s.warmup_action == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0)
-    assert set(SUITES) == {"libero_object", "libero_object_pairs"}
+    assert set(SUITES) == {"libero_object", "libero_object_pairs", "libero_10"}
     pairs = get_suite("libero_object_pairs")  # LIBERO-Object's files and settings, LIBERO-10's step limit
     assert pairs.max_steps == 520 and (pairs.bddl_folder, pairs.warmup_steps, pairs.num_init_states) == (
         s.bddl_folder, s.warmup_steps, s.num_init_states)
+    ten = get_suite("libero_10")  # LIBERO-10's own files, its step limit (its two-object basket tasks)
+    assert (ten.bddl_folder, ten.init_folder, ten.max_steps, ten.num_init_states) == ("libero_10", "libero_10", 520, 50)
     with pytest.raises(KeyError, match="valid suites"):
         get_suite("libero_99")
