@@ -101,7 +101,7 @@ def test_libero_10_s_basket_tasks_use_their_own_files_unchanged():
         text = (Path(libero_path("bddl_files")) / t.bddl_file).read_text()
         assert t.bddl(text) == text  # official: nothing rewritten
         goal = text[text.index("(:goal"):]
-        assert [o for o in re.findall(r"\(In (\w+) basket_1_contain_region\)", goal)] == list(t.targets)
+        assert re.findall(r"\(In (\w+) basket_1_contain_region\)", goal) == list(t.targets)
         assert f"(:language {t.instruction})" in text
         assert (Path(libero_path("init_states")) / t.init_states_file).is_file()
     assert get_suite("libero_10").max_steps == 520

@@ -222,12 +222,12 @@ def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Polic
                 est, est_t = loc.localize(o, sim), sim.t
             return apply_estimate(o, est)
 
-        planned = config.method == K.GLOVLA and config.transport.reads_geometry
+        reads_boxes = config.method == K.GLOVLA and config.transport.reads_geometry
         carried = target.object_name if target is not None and target.object_name else task.object_name
 
         def observed(o):  # the localizer's centers; the boxes when the planner or the handoff reads them
             o = localized(o)
-            return with_geometry(o, sim, sim.target if task.multi else carried, task.basket_name) if planned else o
+            return with_geometry(o, sim, sim.target if task.multi else carried, task.basket_name) if reads_boxes else o
 
         contacts = ContactCounter(sim, task.targets, task.basket_name)
         obs = observed(obs)

@@ -50,7 +50,13 @@ def main(main_dir: str, variant_dir: str, *overrides: str) -> int:
                 n[(g, col)] += 1
                 ok[(g, col)] += bool(r["success"]) and not r.get("error")
     groups = sorted({g for g, _ in n}, key=lambda g: (g != "all", g.startswith("task"), g))
-    print(f"{len(keys)} episodes (scene, task, init state) in both")
+    shifted = {k for k in keys if any(any(abs(x) > 1e-6 for x in h.get("shift") or ())
+                                      for h in var[k]["handoffs"] if h["mode"] == "app")}
+    flips = Counter(("up" if var[k]["success"] else "down") for k in keys if k not in shifted
+                    and bool(var[k]["success"]) != bool(base[(*k, "glovla")]["success"]))
+    print(f"{len(keys)} episodes (scene, task, init state) in both; {len(shifted)} shifted by the variant; "
+          f"unshifted outcomes that differ from the main GloVLA's: {flips['up']} up, {flips['down']} down; "
+          f"queries per episode: variant {sum(var[k]['policy_queries'] for k in keys) / max(1, len(keys)):.1f}")
     print(f"{'group':<26} {'episodes':>8} {'FullVLA':>8} {'GloVLA':>8} {'variant':>8} {'gap':>7}")
     for g in groups:
         e = n[(g, "clearance")]

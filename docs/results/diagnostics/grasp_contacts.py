@@ -1,0 +1,54 @@
+"""Where a GloVLA grasp stops, and what the gripper touches on the way down.
+
+    python docs/results/diagnostics/grasp_contacts.py [--task cream_cheese] [--init 1] [--policy SPEC]
+
+Runs the first 45 steps of a GloVLA episode (fixed handoff) and prints, at steps 20-42, the end
+effector and the target's center (m, world) and every contact of a gripper body. With the shipped
+policies, cream cheese at init state 1: the hand stops ~2.4 cm above the box center and
+``gripper0_right_gripper`` touches ``tomato_sauce_1_main``.
+"""
+
+import argparse
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--task", default="cream_cheese")
+    ap.add_argument("--init", type=int, default=1)
+    ap.add_argument("--policy", default="ckpt:src/glovla/assets/policies/libero_object")
+    args = ap.parse_args()
+
+    import mujoco
+
+    from glovla.evaluation.episode import EpisodeConfig, run_episode
+    from glovla.policies.factory import make_policies
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+
+    with simulator(SimConfig(image_size=64)) as sim:
+        pol = make_policies("glovla", args.policy, sim, seed=0)
+        real = sim.step
+
+        def step(a):
+            if sim.t in range(20, 43, 2):
+                o = sim.observe()
+                rel = np.asarray(o["eef_pos"]) - np.asarray(o["object_center"])
+                print(f"t {sim.t}: eef - center {np.round(rel, 4)}, fingers {np.round(o['gripper_qpos'], 4)}")
+                inner = sim.raw_env.env
+                m, d = inner.sim.model._model, inner.sim.data._data
+                for i in range(d.ncon):
+                    con = d.contact[i]
+                    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
+                             for g in (con.geom1, con.geom2)]
+                    if any("gripper" in n or "finger" in n for n in names):
+                        print(f"    contact {names[0]} - {names[1]} at {np.round(con.pos, 3)}")
+            return real(a)
+
+        sim.step = step
+        run_episode(sim, args.task, args.init, pol, EpisodeConfig(method="glovla", max_steps=45), seed=0)
+
+
+if __name__ == "__main__":
+    main()
