@@ -17,6 +17,9 @@ Layout (LIBERO's / robomimic's, plus glovla's per-step centers)::
         obs/gripper_states (T, 2) m;  obs/joint_states (T, 7) rad
         obs/object_center (T, 3) m;  obs/basket_center (T, 3) m   (c_o, c_b per step)
         obs/target_index (T,) int  (multi-object tasks: which target c_o is, in the task's order)
+        obs/agentview_bg, obs/eye_in_hand_bg  (T, S, S) uint8, gzip, optional: 1 where the image
+                                   shows the arena (floor, walls, sky), 0 on the robot and objects
+                                   (``glovla demos masks``; the recipe's background replacement)
 
 A clip file (``glovla extract``) has the same layout with clips for demos; ``data`` adds
 ``phase`` (grasp | place), ``r_o`` and ``r_b`` (m, the radii it was cut with, Sec. III-B),
@@ -49,6 +52,8 @@ IMAGE_CONVENTION = "rotated_180_openpi"
 REQUIRED_DEMO_KEYS = ("actions", "states")
 #: ``obs/`` keys the small VLA trains on (both images and the 8D state's parts)
 POLICY_OBS_KEYS = ("agentview_rgb", "eye_in_hand_rgb", "ee_pos", "ee_ori", "gripper_states")
+#: image key -> its background-mask key (``glovla demos masks``; optional in a file)
+MASK_KEYS = {"agentview_rgb": "agentview_bg", "eye_in_hand_rgb": "eye_in_hand_bg"}
 #: ``data`` attributes that make a file a clip file
 CLIP_ATTRS = ("phase", "r_o", "r_b")
 

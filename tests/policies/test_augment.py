@@ -138,3 +138,78 @@ def test_bad_names_are_refused():
         PRESETS["robust"].with_overrides(["brightness=2"])
     with pytest.raises(ValueError, match="unknown augmentation settings"):
         AugmentConfig.from_dict({"sharpness": 1.0})
+
+
+# ------------------------------------------------------------------ background replacement
+def _half_mask(b=8, s=32):
+    m = torch.zeros(b, 1, s, s)
+    m[:, :, s // 2:] = 1.0  # the bottom half is arena (floor), the top half robot and objects
+    return m
+
+
+def test_background_replacement_changes_the_arena_only():
+    x, m = _batch(), _half_mask()
+    cfg = AugmentConfig(shift_px=0, p_background=1.0, background_alpha=(1.0, 1.0))
+    y = augment(x, _gen(), cfg, m)
+    keep = m.expand_as(x) < 0.5
+    assert torch.equal(y[keep], x[keep])
+    changed = (y - x).abs().mean(dim=1)[m[:, 0] > 0.5]
+    assert float((changed > 0.02).float().mean()) > 0.8  # nearly every arena pixel is new
+    assert y.min() >= 0.0 and y.max() <= 1.0
+    # p = 0 leaves every image alone; p = 1 without masks is refused
+    assert torch.equal(augment(x, _gen(), AugmentConfig(shift_px=0, p_background=0.0), m), x)
+    with pytest.raises(ValueError, match="masks"):
+        augment(x, _gen(), cfg)
+
+
+def test_the_replaced_arena_keeps_the_image_shadows():
+    s = 32
+    x = torch.full((16, 3, s, s), 0.6)
+    x[:, :, 20:30, 2:14] = 0.2  # a shadow on the floor
+    m = _half_mask(16, s)
+    y = augment(x, _gen(3), AugmentConfig(shift_px=0, p_background=1.0, background_alpha=(1.0, 1.0)), m)
+    shadow = gray(y)[:, 0, 22:28, 4:12].mean()
+    lit = gray(y)[:, 0, 22:28, 20:28].mean()
+    assert float(shadow) < 0.6 * float(lit)
+
+
+def test_masks_travel_with_their_images_through_the_shift():
+    from glovla.policies.vla.augment import augment_batch
+
+    b, s = 6, 32
+    img = np.zeros((b, s, s, 3), np.uint8)
+    img[:, :12] = (255, 0, 0)  # foreground: pure red, the top rows
+    img[:, 12:] = (90, 90, 90)  # arena
+    mask = np.zeros((b, s, s), np.uint8)
+    mask[:, 12:] = 1
+    cfg = AugmentConfig(shift_px=4, p_background=1.0, background_alpha=(1.0, 1.0))
+    out, _ = augment_batch(img, img.copy(), np.random.default_rng(0), cfg, masks=(mask, mask.copy()))
+    shifted = shift(img, np.random.default_rng(0), 4)  # the same shift draws
+    red = np.all(shifted == (255, 0, 0), axis=3)
+    got = (out.permute(0, 2, 3, 1).numpy() * 255).round().astype(int)
+    assert np.all(got[red] == (255, 0, 0))  # the foreground untouched, wherever the shift moved it
+    assert np.abs(got[~red] - 90).mean() > 10  # the arena replaced
+
+
+def test_a_recipe_without_background_replacement_ignores_masks():
+    from glovla.policies.vla.augment import augment_batch
+
+    imgs = np.random.default_rng(3).integers(0, 255, (4, 32, 32, 3), dtype=np.uint8)
+    masks = (np.ones((4, 32, 32), np.uint8),) * 2
+    a = augment_batch(imgs, imgs, np.random.default_rng(1), PRESETS["robust"])
+    b = augment_batch(imgs, imgs, np.random.default_rng(1), PRESETS["robust"], masks=masks)
+    assert all(torch.equal(u, v) for u, v in zip(a, b, strict=True))
+    with pytest.raises(ValueError, match="glovla demos masks"):
+        augment_batch(imgs, imgs, np.random.default_rng(1), PRESETS["robust_bg"])
+    assert PRESETS["robust_bg"].needs_masks and not PRESETS["robust"].needs_masks
+    # robust_bg is robust plus the background part, nothing else
+    assert PRESETS["robust_bg"].with_overrides(["p_background=0"]) == PRESETS["robust"].with_overrides(
+        ["background_alpha=0.7,1.0"])
+
+
+def test_recipes_written_before_background_replacement_read_without_it():
+    old = {k: v for k, v in PRESETS["robust"].to_dict().items() if not k.startswith(("p_background", "background"))}
+    assert AugmentConfig.from_dict(old) == PRESETS["robust"] and not AugmentConfig.from_dict(old).needs_masks
+    for bad in (dict(p_background=1.5), dict(background_alpha=(0.5, 1.2)), dict(background_alpha=(0.9, 0.5))):
+        with pytest.raises(ValueError):
+            AugmentConfig(**bad)

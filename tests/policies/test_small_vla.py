@@ -398,3 +398,46 @@ def test_a_second_training_into_a_busy_directory_stops_without_touching_it(datas
             train([dataset], out, cfg, progress=False)
     assert list(out.iterdir()) == []
     assert train([dataset], out, cfg, progress=False)["steps"] == 2  # free once the other run ended
+
+
+def _with_masks(src, dst):
+    import h5py
+
+    shutil.copy(src, dst)
+    with h5py.File(dst, "r+") as f:
+        for name in f["data"]:
+            obs = f["data"][name]["obs"]
+            t, s = obs["agentview_rgb"].shape[:2]
+            m = np.zeros((t, s, s), np.uint8)
+            m[:, s // 2:] = 1
+            obs.create_dataset("agentview_bg", data=m)
+            obs.create_dataset("eye_in_hand_bg", data=1 - m)
+    return dst
+
+
+def test_the_background_recipe_trains_on_masked_data_and_names_the_command_otherwise(dataset, tmp_path):
+    from glovla.datafile import DemoFileError
+    from glovla.policies.vla.augment import PRESETS
+
+    cfg = TrainConfig(steps=2, batch_size=4, horizon=4, augment=PRESETS["robust_bg"])
+    with pytest.raises(DemoFileError, match="glovla demos masks"):
+        train([dataset], tmp_path / "nomask", cfg, progress=False)
+    assert not (tmp_path / "nomask").exists()
+    masked = _with_masks(dataset, tmp_path / "masked.hdf5")
+    ep = load_episodes([masked], masks=True)
+    assert ep.image_bg.shape == ep.image.shape[:3] and ep.wrist_bg.shape == ep.wrist.shape[:3]
+    assert ep.image_bg[:, -1].all() and not ep.wrist_bg[:, -1].any()
+    assert load_episodes([masked]).image_bg is None  # read only when asked for
+    s = train([masked], tmp_path / "bg", cfg, progress=False)
+    assert s["steps"] == 2 and np.isfinite(s["final_loss"])
+
+
+def test_a_run_recorded_before_the_background_fields_resumes(dataset, tmp_path):
+    cfg = TrainConfig(steps=4, batch_size=4, horizon=4, ckpt_every=100)
+    train([dataset], tmp_path / "old", cfg, progress=False, stop_at=2)
+    state_path = tmp_path / "old" / "train_state.json"
+    st = json.loads(state_path.read_text())
+    for k in ("p_background", "background_alpha"):
+        del st["train_config"]["augment"][k]
+    state_path.write_text(json.dumps(st))
+    assert train([dataset], tmp_path / "old", cfg, progress=False)["resumed_from"] == 2

@@ -60,6 +60,29 @@ def cmd_demos_replay(args) -> int:
     return 0 if rep["all_ok"] else 1
 
 
+def cmd_demos_masks(args) -> int:
+    from tqdm import tqdm
+
+    from glovla.expert.recording import masks_job
+    from glovla.parallel import run_jobs
+
+    files = [str(p) for p in args.files]
+    rows = []
+    jobs = [{"path": p, "tol": args.tol} for p in files]
+    with tqdm(total=len(jobs), desc="masks", unit="file", disable=args.json or len(jobs) < 2) as bar:
+        for r in run_jobs(masks_job, jobs, workers=args.workers):
+            rows.append(r)
+            bar.update(1)
+            if not args.json:
+                frac = r["background_fraction"]
+                extra = (f", frames re-rendered within {r['frame_diff_max']:.2f} grey levels ({r['orientation']}), "
+                         f"arena share agentview {frac[0]:.2f} / wrist {frac[1]:.2f}") if r["masked"] else ""
+                tqdm.write(f"{r['file']}: masked {r['masked']} demos, {r['kept']} had masks{extra}")
+    if args.json:
+        print_json(sorted(rows, key=lambda r: files.index(r["file"])))
+    return 0
+
+
 def cmd_demos_export(args) -> int:
     from glovla.formats.lerobot import ExportConfig, export_lerobot
 
@@ -148,6 +171,17 @@ def register(sub) -> None:
     r.add_argument("--tol", type=float, default=1e-6, help="max |state error| for a demo to count as reproduced")
     r.add_argument("--json", action="store_true")
     r.set_defaults(fn=cmd_demos_replay)
+
+    mk = dm.add_parser("masks", help="add per-step background masks (arena vs robot and objects) to demo or "
+                                     "clip files, for the recipe's background replacement")
+    mk.add_argument("files", nargs="+", help="HDF5 demo or clip files with states and images (rewritten atomically; "
+                                             "demos that have masks are kept)")
+    mk.add_argument("--workers", type=int, default=1, help="files masked at once, one process each")
+    mk.add_argument("--tol", type=float, default=3.0,
+                    help="largest mean grey-level difference between a recorded frame and its state rendered "
+                         "again (the check that the masks fit the file's pixels)")
+    mk.add_argument("--json", action="store_true")
+    mk.set_defaults(fn=cmd_demos_masks)
 
     from glovla.formats.lerobot import ExportConfig
 

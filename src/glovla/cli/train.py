@@ -49,7 +49,16 @@ def cmd_augment_preview(args) -> int:
         t = g["obs/agentview_rgb"].shape[0]
         steps = np.linspace(0, t - 1, args.frames).round().astype(int)
         image, wrist = g["obs/agentview_rgb"][()][steps], g["obs/eye_in_hand_rgb"][()][steps]
-    print(preview(image, wrist, recipe, args.out, samples=args.samples, seed=args.seed))
+        masks = None
+        if recipe.needs_masks:
+            from glovla.datafile import MASK_KEYS, DemoFileError
+
+            keys = [f"obs/{MASK_KEYS[k]}" for k in ("agentview_rgb", "eye_in_hand_rgb")]
+            if any(k not in g for k in keys):
+                raise DemoFileError(f"{args.data}: {names[args.demo]}: no background masks (recipe "
+                                    f"{args.augment!r} replaces backgrounds): run `glovla demos masks {args.data}`")
+            masks = tuple(g[k][()][steps] for k in keys)
+    print(preview(image, wrist, recipe, args.out, samples=args.samples, seed=args.seed, masks=masks))
     return 0
 
 

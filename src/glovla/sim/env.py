@@ -591,6 +591,21 @@ class LiberoSim:
         body[is_geom] = model.body_rootid[model.geom_bodyid[objid[is_geom].astype(np.int64)]]
         return body[::-1].copy()
 
+    def background_mask(self, camera: str, size: int | None = None) -> np.ndarray:
+        """Which pixels of ``camera`` show the arena - floor, walls, sky - rather than the robot or a
+        LIBERO object or fixture: (S, S) bool, True = arena, in :meth:`render`'s orientation (the
+        180-degree turn), so ``mask[i, j]`` labels ``render(camera)[i, j]``. One segmentation
+        render (cheaper than an RGB frame: no lighting or textures), counted in :attr:`renders`.
+
+        The training recipe's background replacement reads these masks
+        (:mod:`glovla.policies.vla.augment`); ``glovla demos masks`` stores them per demo step.
+        """
+        bodies = self.render_bodies(camera, size)[:, ::-1]  # OpenCV rows top-down -> render()'s turn
+        inner = self.raw_env.env
+        roots = np.asarray(inner.sim.model._model.body_rootid)
+        foreground = {self.robot_root()} | {int(roots[i]) for i in inner.obj_body_id.values()}
+        return ~np.isin(bodies, sorted(foreground))
+
     def _rgb_depth(self, camera: str, size: int) -> tuple[np.ndarray, np.ndarray]:
         """One robosuite render: RGB (S, S, 3) uint8 rows bottom-up, z-depth (S, S) m rows top-down."""
         msim = self.raw_env.env.sim

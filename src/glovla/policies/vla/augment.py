@@ -4,6 +4,9 @@ The paper's local policies (pi0, pi0.5, GR00T) bring their visual robustness fro
 pretraining; ours are trained from scratch on a few hundred scripted demos, so what robustness they
 have comes from here. The recipe randomizes, independently per image and per camera:
 
+- **background** (``robust_bg`` only): the arena's pixels - floor, walls, sky, as the demo file's
+  segmentation masks mark them (``glovla demos masks``) - replaced by a procedural texture shaded
+  by the image's own smoothed light, so shadows stay (green-screen-style scene augmentation);
 - **geometry**: a random shift (edge-pad and crop, DrQ), then a small rotation and zoom;
 - **occluders**: rectangles filled with procedural textures (cut-outs, as in random erasing, but
   textured so that they look like unknown objects rather than black holes);
@@ -140,6 +143,27 @@ def rotate_hue(x, turns):
     return torch.einsum("bij,bjhw->bihw", m, x)
 
 
+def _background(x, mask, gen, p: float, alpha):
+    """Replace the arena of each image (``mask`` (B, 1, S, S) float, 1 = arena) by a procedural
+    texture with probability ``p``: x' = (1 - a) x + a * tex * shade on the arena, the rest kept.
+    ``shade`` is the image's luma, box-blurred over 7 px and divided by its mean over the arena
+    (clamped to [0, 2]), so the robot's shadow and the light's falloff carry over to the texture."""
+    b, _, s, _ = x.shape
+    idx = torch.nonzero(torch.rand(b, generator=gen) < p).flatten()
+    n = len(idx)
+    if n == 0:
+        return x
+    m = mask[idx]
+    lum = F.avg_pool2d(gray(x[idx]), 7, stride=1, padding=3, count_include_pad=False)
+    ref = (lum * m).sum(dim=(2, 3), keepdim=True) / m.sum(dim=(2, 3), keepdim=True).clamp(min=1.0)
+    shade = (lum / ref.clamp(min=1e-3)).clamp(0.0, 2.0)
+    a = _uniform(gen, n, *alpha).view(n, 1, 1, 1)
+    tex = (procedural_textures(n, s, gen) * shade).clamp(0.0, 1.0)
+    x = x.clone()
+    x[idx] = torch.where(m > 0.5, (1.0 - a) * x[idx] + a * tex, x[idx])
+    return x
+
+
 def _photometric(x, gen, c: AugmentConfig):
     b = x.shape[0]
     on = torch.rand(b, generator=gen) < c.p_photometric
@@ -176,16 +200,22 @@ def _blur(x, gen, p: float, sigma):
     return x
 
 
-def augment(x, gen, c: AugmentConfig):
-    """Everything but the shift, in the order geometry, occluders, overlay, photometry, blur, noise.
+def augment(x, gen, c: AugmentConfig, mask=None):
+    """Everything but the shift, in the order background, geometry, occluders, overlay,
+    photometry, blur, noise.
 
     Args:
         x: (B, 3, S, S) float in [0, 1] (not modified).
         gen: a seeded ``torch.Generator``; the same seed gives the same batch.
         c: the recipe.
+        mask: (B, 1, S, S) float, 1 on the arena; needed when ``c.p_background > 0``.
     Returns:
         (B, 3, S, S) float in [0, 1].
     """
+    if c.p_background > 0:
+        if mask is None:
+            raise ValueError("this recipe replaces backgrounds (p_background > 0): pass the images' masks")
+        x = _background(x, mask, gen, c.p_background, c.background_alpha)
     if c.rotate_deg > 0 or c.zoom != (1.0, 1.0):
         x = _affine(x, gen, c.rotate_deg, c.zoom)
     if c.p_cutout > 0 and c.cutout_max > 0:
@@ -207,24 +237,41 @@ def to_tensor_images(imgs: np.ndarray):
     return torch.from_numpy(np.ascontiguousarray(imgs)).permute(0, 3, 1, 2).float().div_(255.0)
 
 
-def augment_batch(image: np.ndarray, wrist: np.ndarray, rng: np.random.Generator, recipe: AugmentConfig):
+def augment_batch(image: np.ndarray, wrist: np.ndarray, rng: np.random.Generator, recipe: AugmentConfig,
+                  masks: tuple[np.ndarray, np.ndarray] | None = None):
     """Both cameras' (B, S, S, 3) uint8 images -> augmented (B, 3, S, S) float tensors in [0, 1].
 
     The shift draws from ``rng`` first (so the ``plain`` recipe sees the batches of the first
     recipe); the rest of the recipe draws from a torch generator seeded by ``rng``, per camera.
+    ``masks``: the two cameras' (B, S, S) background masks (1 = arena), shifted with their images;
+    needed by a recipe that replaces backgrounds, ignored otherwise (the draws do not change).
     """
-    img = to_tensor_images(shift(image, rng, recipe.shift_px))
-    wri = to_tensor_images(shift(wrist, rng, recipe.shift_px))
+    bg = [None, None]
+    if recipe.needs_masks:
+        if masks is None:
+            raise ValueError("this recipe replaces backgrounds (p_background > 0): pass the images' masks "
+                             "(demo files get them from `glovla demos masks`)")
+        both = []
+        for imgs, m in zip((image, wrist), masks, strict=True):
+            if m.shape != imgs.shape[:3]:
+                raise ValueError(f"masks of shape {m.shape} do not match images of shape {imgs.shape}")
+            both.append(shift(np.concatenate([imgs, m[..., None].astype(np.uint8)], axis=3), rng, recipe.shift_px))
+        image, wrist = both[0][..., :3], both[1][..., :3]
+        bg = [torch.from_numpy(np.ascontiguousarray(a[..., 3])).float()[:, None] for a in both]
+    else:
+        image, wrist = shift(image, rng, recipe.shift_px), shift(wrist, rng, recipe.shift_px)
+    img, wri = to_tensor_images(image), to_tensor_images(wrist)
     if not recipe.shift_only:
         gen = torch.Generator().manual_seed(int(rng.integers(0, 2**62)))
-        img, wri = augment(img, gen, recipe), augment(wri, gen, recipe)
+        img, wri = augment(img, gen, recipe, bg[0]), augment(wri, gen, recipe, bg[1])
     return img, wri
 
 
 def preview(image: np.ndarray, wrist: np.ndarray, recipe: AugmentConfig, out_png, samples: int = 7,
-            seed: int = 0) -> str:
+            seed: int = 0, masks: tuple[np.ndarray, np.ndarray] | None = None) -> str:
     """Write a PNG grid: per row one frame, first column as recorded, then ``samples`` augmented
-    draws, agentview and wrist side by side. ``image``, ``wrist``: (N, S, S, 3) uint8."""
+    draws, agentview and wrist side by side. ``image``, ``wrist``: (N, S, S, 3) uint8; ``masks``:
+    their (N, S, S) background masks (for a recipe that replaces backgrounds)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -234,7 +281,7 @@ def preview(image: np.ndarray, wrist: np.ndarray, recipe: AugmentConfig, out_png
 
     n = len(image)
     rng = np.random.default_rng(seed)
-    draws = [augment_batch(image, wrist, rng, recipe) for _ in range(samples)]
+    draws = [augment_batch(image, wrist, rng, recipe, masks=masks) for _ in range(samples)]
     fig, axes = plt.subplots(n, 2 * (samples + 1), figsize=(1.1 * 2 * (samples + 1), 1.15 * n), squeeze=False)
     for r in range(n):
         cols = [(image[r], wrist[r])] + [tuple((d[k][r].permute(1, 2, 0).numpy() * 255).astype(np.uint8)

@@ -41,27 +41,36 @@ class AugmentConfig:
     p_blur: float = 0.0
     blur_sigma_px: tuple[float, float] = (0.4, 1.2)
     noise_std: float = 0.0  #: largest std of additive Gaussian noise (uniform in [0, noise_std])
+    #: probability that an image's arena (floor, walls, sky; the file's background masks) is
+    #: replaced by a procedural texture, shaded by the image's own light (needs ``glovla demos masks``)
+    p_background: float = 0.0
+    background_alpha: tuple[float, float] = (0.7, 1.0)  #: texture weight over the arena x' = (1 - a) x + a tex
 
     def __post_init__(self):
         if self.shift_px < 0 or self.cutout_max < 0:
             raise ValueError(f"shift_px and cutout_max must be >= 0, got {self.shift_px}, {self.cutout_max}")
-        for name in ("p_cutout", "p_overlay", "p_photometric", "p_blur"):
+        for name in ("p_cutout", "p_overlay", "p_photometric", "p_blur", "p_background"):
             p = getattr(self, name)
             if not 0.0 <= p <= 1.0:
                 raise ValueError(f"AugmentConfig.{name} must be a probability in [0, 1], got {p}")
         for name in ("zoom", "cutout_size", "overlay_alpha", "brightness", "contrast", "saturation",
-                     "gamma", "blur_sigma_px"):
+                     "gamma", "blur_sigma_px", "background_alpha"):
             lo, hi = getattr(self, name)
             if not (0.0 <= lo <= hi):
                 raise ValueError(f"AugmentConfig.{name} must be a range 0 <= low <= high, got {(lo, hi)}")
         for name in ("zoom", "brightness", "gamma"):
             if getattr(self, name)[0] <= 0.0:
                 raise ValueError(f"AugmentConfig.{name} is sampled log-uniformly: its low end must be > 0")
-        if self.overlay_alpha[1] > 1.0 or self.cutout_size[1] > 1.0:
-            raise ValueError("AugmentConfig.overlay_alpha and cutout_size must lie in [0, 1]")
+        if self.overlay_alpha[1] > 1.0 or self.cutout_size[1] > 1.0 or self.background_alpha[1] > 1.0:
+            raise ValueError("AugmentConfig.overlay_alpha, background_alpha and cutout_size must lie in [0, 1]")
         for name in ("rotate_deg", "hue", "tint", "noise_std"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"AugmentConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+    @property
+    def needs_masks(self) -> bool:
+        """True when the recipe replaces backgrounds, so its training data must carry masks."""
+        return self.p_background > 0.0
 
     @property
     def shift_only(self) -> bool:
@@ -107,16 +116,20 @@ class AugmentConfig:
 #: its ranges start from the field's recipes (LIBERO's BC color jitter 0.3, openpi's crop + 5 deg
 #: rotation + brightness 0.3 / contrast 0.4 / saturation 0.5, random erasing, SODA overlays) and
 #: widen the photometric ones to a factor 2.5 in brightness either way and a 2x gamma.
+#: ``robust_bg`` is ``robust`` plus background replacement on half the images (green-screen-style
+#: scene augmentation, with procedural textures and the demos' own segmentation masks).
+_ROBUST = dict(
+    shift_px=4, rotate_deg=5.0, zoom=(0.92, 1.1),
+    p_cutout=0.35, cutout_max=2, cutout_size=(0.1, 0.3),
+    p_overlay=0.25, overlay_alpha=(0.1, 0.35),
+    p_photometric=0.9, brightness=(0.4, 2.5), contrast=(0.6, 1.5), saturation=(0.3, 1.7),
+    hue=0.08, gamma=(0.6, 1.7), tint=0.25,
+    p_blur=0.2, blur_sigma_px=(0.4, 1.2), noise_std=0.03,
+)
 PRESETS = MappingProxyType({
     "plain": AugmentConfig(),
-    "robust": AugmentConfig(
-        shift_px=4, rotate_deg=5.0, zoom=(0.92, 1.1),
-        p_cutout=0.35, cutout_max=2, cutout_size=(0.1, 0.3),
-        p_overlay=0.25, overlay_alpha=(0.1, 0.35),
-        p_photometric=0.9, brightness=(0.4, 2.5), contrast=(0.6, 1.5), saturation=(0.3, 1.7),
-        hue=0.08, gamma=(0.6, 1.7), tint=0.25,
-        p_blur=0.2, blur_sigma_px=(0.4, 1.2), noise_std=0.03,
-    ),
+    "robust": AugmentConfig(**_ROBUST),
+    "robust_bg": AugmentConfig(**_ROBUST, p_background=0.5, background_alpha=(0.7, 1.0)),
 })
 
 

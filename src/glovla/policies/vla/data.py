@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from glovla.datafile import MASK_KEYS, DemoFileError, check_action_range, demo_names, open_demos
 from glovla.datafile import POLICY_OBS_KEYS as OBS_KEYS
-from glovla.datafile import DemoFileError, check_action_range, demo_names, open_demos
 
 
 @dataclass
@@ -28,6 +28,8 @@ class Episodes:
         episode_end: (N,) int64, the index one past the last step of each step's demo.
         instruction_id: (N,) int64 into ``instructions``.
         instructions: list of distinct instruction strings.
+        image_bg, wrist_bg: (N, S, S) uint8 background masks (1 = arena), or None when not loaded
+            (``load_episodes(..., masks=True)``; the recipe's background replacement needs them).
     """
 
     image: np.ndarray
@@ -37,6 +39,8 @@ class Episodes:
     episode_end: np.ndarray
     instruction_id: np.ndarray
     instructions: list[str]
+    image_bg: np.ndarray | None = None
+    wrist_bg: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -48,15 +52,16 @@ class Episodes:
         return self.actions[steps]
 
 
-def load_episodes(paths, hold_out_inits=()) -> Episodes:
+def load_episodes(paths, hold_out_inits=(), masks: bool = False) -> Episodes:
     """Read every demo of every file in ``paths`` into memory (validated).
 
     ``hold_out_inits``: official init-state indices whose demos (or clips cut from them) are left
     out, so that an evaluation on those init states is on held-out ones. Needs the demos'
     ``init_index`` attribute (demo files and clip files written by this package have it).
+    ``masks``: also read both cameras' background masks (``glovla demos masks`` adds them).
     """
     hold_out = {int(i) for i in hold_out_inits}
-    parts = {k: [] for k in ("image", "wrist", "state", "actions", "end", "instr")}
+    parts = {k: [] for k in ("image", "wrist", "state", "actions", "end", "instr", "image_bg", "wrist_bg")}
     instructions: list[str] = []
     n = 0
     size = None
@@ -69,6 +74,11 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
                     if k not in g:
                         raise DemoFileError(f"{path}: {name}/{k}: missing key (the small VLA trains on images, "
                                             f"ee_pos, ee_ori and gripper_states)")
+                if masks:
+                    for k in MASK_KEYS.values():
+                        if f"obs/{k}" not in g:
+                            raise DemoFileError(f"{path}: {name}/obs/{k}: missing key (the recipe's background "
+                                                f"replacement needs masks: run `glovla demos masks {path}`)")
                 if hold_out:
                     if "init_index" not in g.attrs:
                         raise DemoFileError(f"{path}: {name}: no init_index attribute, so init states cannot be "
@@ -92,6 +102,13 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
                 state = np.concatenate([g["obs/ee_pos"][()], g["obs/ee_ori"][()], g["obs/gripper_states"][()]], 1)
                 arrays = {"image": img, "wrist": g["obs/eye_in_hand_rgb"][()], "state": state,
                           "actions": g["actions"][()]}
+                if masks:
+                    arrays["image_bg"] = g[f"obs/{MASK_KEYS['agentview_rgb']}"][()]
+                    arrays["wrist_bg"] = g[f"obs/{MASK_KEYS['eye_in_hand_rgb']}"][()]
+                    for k in ("image_bg", "wrist_bg"):
+                        if arrays[k].shape[1:] != img.shape[1:3]:
+                            raise DemoFileError(f"{path}: {name}: {k} masks of shape {arrays[k].shape[1:]} do not "
+                                                f"match the images' {img.shape[1:3]}")
                 check_action_range(path, name, arrays["actions"])
                 for k, v in arrays.items():
                     if len(v) != T:
@@ -111,6 +128,8 @@ def load_episodes(paths, hold_out_inits=()) -> Episodes:
         actions=np.concatenate(parts["actions"]).astype(np.float32),
         episode_end=np.concatenate(parts["end"]), instruction_id=np.concatenate(parts["instr"]),
         instructions=instructions,
+        image_bg=np.concatenate(parts["image_bg"]) if masks else None,
+        wrist_bg=np.concatenate(parts["wrist_bg"]) if masks else None,
     )
 
 

@@ -149,7 +149,8 @@ def train(data_paths, out_dir, cfg: TrainConfig | None = None, progress: bool = 
     out = Path(out_dir)
     t_load = time.perf_counter()
     held_out = sorted({int(i) for i in hold_out_inits})
-    ep = load_episodes(data_paths, hold_out_inits=held_out)  # validated before the output exists
+    # validated before the output exists (masks only for a recipe that replaces backgrounds)
+    ep = load_episodes(data_paths, hold_out_inits=held_out, masks=cfg.augment.needs_masks)
     extraction = extraction_of(data_paths)  # the clips' radii, for Eq. 12 at evaluation time
     with output_dir(out), exclusive_lock(out, f"training directory {out}"):
         # a run that fails before its first checkpoint leaves no empty directory; a run killed in
@@ -181,7 +182,10 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
             raise ValueError(f"{state_path}: cannot resume from it ({type(exc).__name__}: {exc}); the file is "
                              f"truncated or corrupt - delete {out} to train from the start") from None
         # (runs from before the encoder field trained the CNN)
-        if st["fingerprint"] != fp or {"encoder": "cnn", **st["train_config"]} != cfg.to_dict():
+        stored = {"encoder": "cnn", **st["train_config"]}
+        if isinstance(stored.get("augment"), dict):  # recipe fields added later take their defaults
+            stored["augment"] = AugmentConfig.from_dict(stored["augment"]).to_dict()
+        if st["fingerprint"] != fp or stored != cfg.to_dict():
             raise ValueError(f"{out} holds a run with other data or training settings (steps, lr, batch, ...); "
                              f"use a new --out or delete it")
         weights, resume = _load_optimizer(out / OPTIMIZER, opt, st["optimizer"])
@@ -215,7 +219,8 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
     for step in range(start, cfg.steps):
         rng = np.random.default_rng([cfg.seed, step])
         idx = rng.integers(0, len(ep), size=cfg.batch_size)
-        img, wri = augment_batch(ep.image[idx], ep.wrist[idx], rng, cfg.augment)
+        masks = (ep.image_bg[idx], ep.wrist_bg[idx]) if cfg.augment.needs_masks else None
+        img, wri = augment_batch(ep.image[idx], ep.wrist[idx], rng, cfg.augment, masks=masks)
         state = torch.from_numpy(normalizer.state(ep.state[idx]))
         target = torch.from_numpy(normalizer.action(ep.windows(idx, cfg.horizon)))
         for g in opt.param_groups:

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Labelled variant (not the main result): the robust_bg recipe - the robust recipe plus background
+# replacement (the arena's pixels, from the demos' own segmentation masks, replaced by procedural
+# textures on half the images) - for FullVLA, grasp and place alike. Everything else as the shipped
+# libero_object set: the same 500 standard-scene demos (50 per task, 64 px, seed 0), clips with
+# r_b 0.30, 3000 steps, batch 64, one thread. Every step resumes on rerun. From the repository root:
+#
+#   bash docs/results/libero_challenge/variants/background/run.sh OUT [STAGE ...]
+#
+# Stages (default: all, in this order): demos, masks, train, clean1 (clean, init states 0-9, both
+# methods), easy0 (the easy tier at init state 0), clean5 (Table I's 5 runs x 10), challenge (all
+# 50 scenes x init states 0-4). WORKERS (default 2) sets the processes of demos, masks and eval.
+#
+# Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2), masks ~30 min (85k steps x
+# 2 segmentation renders x ~20 ms / 2), training ~75 min (grasp and place side by side ~40 min,
+# then FullVLA ~35 min), clean1 ~10 min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
+set -euo pipefail
+OUT=${1:?usage: run.sh OUT [STAGE ...]}
+shift
+STAGES=${*:-demos masks train clean1 easy0 clean5 challenge}
+G=${GLOVLA:-glovla}
+W=${WORKERS:-2}
+mkdir -p "$OUT"
+git rev-parse HEAD >> "$OUT/revision.txt"
+TASKS="alphabet_soup cream_cheese salad_dressing bbq_sauce ketchup tomato_sauce butter milk chocolate_pudding orange_juice"
+TRAIN_FLAGS="--augment robust_bg"
+. "$(dirname "$0")/../../../lib.sh"
+for stage in $STAGES; do
+  echo "== stage $stage ($(date -u +%H:%M:%S))"
+  case $stage in
+    demos)
+      for t in $TASKS; do
+        [ -f "$OUT/demos/${t}_demo.hdf5" ] || $G demos generate --task $t --num 50 --out "$OUT/demos" --image-size 64 --workers "$W"
+      done ;;
+    masks) $G demos masks "$OUT"/demos/*_demo.hdf5 --workers "$W" ;;
+    train)
+      [ -f "$OUT/clips/manifest.json" ] || $G extract --demos "$OUT"/demos/*_demo.hdf5 --out "$OUT/clips" --r-b 0.30
+      train_three "$OUT/clips/grasp_clips.hdf5" "$OUT/clips/place_clips.hdf5" "$OUT"/demos/*_demo.hdf5 ;;
+    clean1) eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10 --workers "$W" ;;
+    easy0) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1 --workers "$W" ;;
+    clean5) eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
+    challenge) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --runs 1 --episodes 5 --workers "$W" ;;
+    *) echo "unknown stage $stage" >&2; exit 2 ;;
+  esac
+done
