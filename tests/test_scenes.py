@@ -139,3 +139,23 @@ def test_an_episode_names_its_task_s_suite_in_the_clean_scene_and_the_scene_s_el
     assert episode_suite("ketchup+bbq_sauce", "clean") == "libero_object_pairs"  # the key a resumed eval finds
     assert episode_suite("ketchup", "clutter-3") == "libero_challenge"
     assert episode_suite("ketchup+bbq_sauce", "clutter-3") == "libero_challenge"
+
+
+def test_validation_looks_resolve_by_number_and_name_their_suite():
+    from glovla.cli.common import scenes_arg
+    from glovla.errors import UnknownNameError
+    from glovla.randomization import VALIDATION_SEED
+    from glovla.scenes import resolve, suite_of
+
+    b = resolve("look-3")
+    assert b.id == "look-3" and suite_of("look-3") == "validation_looks"
+    c = b.config
+    assert (c.seed, c.p_floor, c.p_walls, c.light, c.camera_shift_m) == (VALIDATION_SEED + 3, 1.0, 1.0, (1.0, 1.0), 0.0)
+    assert resolve("look-4").config.seed == VALIDATION_SEED + 4
+    for bad in ("look-0", "look-x", "look-"):
+        with pytest.raises(UnknownNameError, match="look-K"):
+            resolve(bad)
+    assert scenes_arg("validation_looks", None) == [f"look-{k}" for k in range(1, 6)]
+    assert scenes_arg("validation_looks", ["look-9"]) == ["look-9"]
+    with pytest.raises(ValueError, match="look-K"):
+        scenes_arg("validation_looks", ["clutter-1"])

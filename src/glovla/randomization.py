@@ -138,14 +138,17 @@ def _random_axis(rng):
 
 # ---------------------------------------------------------------------------------- the scene
 class RandomizedScene:
-    """A :class:`~glovla.sim.scene.SceneBuilder`: the clean task with a randomized look per episode."""
+    """A :class:`~glovla.sim.scene.SceneBuilder`: the clean task with a randomized look per episode.
 
-    def __init__(self, config: RandomizationConfig | None = None):
+    ``name``: the scene's id (default: ``randomized-`` and a hash of the config)."""
+
+    def __init__(self, config: RandomizationConfig | None = None, name: str | None = None):
         self.config = config or RandomizationConfig()
+        self._name = name
 
     @property
     def id(self) -> str:
-        return f"randomized-{zlib.crc32(self.config.to_json().encode()):08x}"
+        return self._name or f"randomized-{zlib.crc32(self.config.to_json().encode()):08x}"
 
     def build(self, task) -> _BuiltRandomizedScene:
         return _BuiltRandomizedScene(self, task)
@@ -247,3 +250,36 @@ class _BuiltRandomizedScene:
         mujoco.mj_camlight(m, sim.raw_env.env.sim.data._data)  # camera and light poses follow the model
         sim.renderer.upload_textures(uploads)
         self.last_look = look
+
+
+# ---------------------------------------------------------------------------------- validation looks
+#: Seeds of the validation looks are ``VALIDATION_SEED + K`` for look ``K``; no training default
+#: uses them (``glovla demos generate --randomize`` draws from seed 0).
+VALIDATION_SEED = 10_000
+LOOK_PREFIX = "look-"
+
+
+def validation_look(k: int) -> RandomizedScene:
+    """Validation look ``k`` (>= 1), scene id ``look-k``: the clean task with procedural floor and
+    wall textures in place of its own (always) and material colours 1 +- 0.3; lights and the
+    camera as in the standard scene. The same look for every task at one init state
+    (the draw depends on (seed, init state)).
+
+    A held-out appearance set for choosing a training recipe by measurement (``glovla eval
+    --suite validation_looks``): rendered by the simulator with its lighting, not pasted into
+    frames, and separate from LIBERO-Challenge, whose generator, levels and assets it never uses.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise InvalidValueError(f"validation looks are numbered from 1, got {k!r}")
+    cfg = RandomizationConfig(seed=VALIDATION_SEED + k, p_floor=1.0, p_walls=1.0, tint=0.3, light=(1.0, 1.0),
+                              light_tint=0.0, light_turn_deg=0.0, camera_shift_m=0.0, camera_turn_deg=0.0)
+    return RandomizedScene(cfg, name=f"{LOOK_PREFIX}{k}")
+
+
+def look_index(scene_id: str) -> int:
+    """``"look-3"`` -> 3; ``KeyError`` naming the form for anything else."""
+    if isinstance(scene_id, str) and scene_id.startswith(LOOK_PREFIX):
+        tail = scene_id[len(LOOK_PREFIX):]
+        if tail.isdigit() and int(tail) >= 1:
+            return int(tail)
+    raise KeyError(f"validation looks are named look-K with K >= 1, not {scene_id!r}")

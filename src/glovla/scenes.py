@@ -74,10 +74,18 @@ def _liberoplus(scene) -> SceneBuilder:
     raise KeyError(scene)
 
 
+def _validation_looks(scene) -> SceneBuilder:
+    from glovla.randomization import look_index, validation_look
+
+    return validation_look(look_index(scene))
+
+
 #: Suite name -> resolver (scene id or spec -> builder; ``KeyError`` when not one of its scenes).
 SUITES: Mapping[str, Callable[[object], SceneBuilder]] = MappingProxyType({
     "libero_challenge": _challenge,
     "libero_plus_object": _liberoplus,
+    # held-out looks for choosing a training recipe (glovla.randomization.validation_look)
+    "validation_looks": _validation_looks,
 })
 
 

@@ -78,3 +78,18 @@ def test_demos_generate_records_the_randomization(tmp_path):
         np.testing.assert_array_equal(a["data/demo_0/states"][()], b["data/demo_0/states"][()])
         np.testing.assert_array_equal(a["data/demo_0/actions"][()], b["data/demo_0/actions"][()])
         assert not np.array_equal(a["data/demo_0/obs/agentview_rgb"][()], b["data/demo_0/obs/agentview_rgb"][()])
+
+
+@pytest.mark.sim
+def test_a_validation_look_retextures_only_the_arena(sim):
+    sim.reset("milk", 3, scene="look-2")
+    px = sim.observe(pixels=True)[K.IMAGE].astype(int)
+    arena = sim.background_mask("agentview")
+    assert sim._scene.id == "look-2"
+    sim.reset("milk", 3)
+    clean = sim.observe(pixels=True)[K.IMAGE].astype(int)
+    diff = np.abs(px - clean).mean(axis=2)
+    assert diff[arena].mean() > 10  # floor and walls are new
+    assert diff[~arena].mean() < 0.5 * diff[arena].mean()  # robot and objects keep their look (reflected light aside)
+    sim.reset("milk", 3, scene="look-3")
+    assert np.abs(sim.observe(pixels=True)[K.IMAGE].astype(int) - px).mean() > 5  # another look

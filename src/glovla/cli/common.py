@@ -49,22 +49,35 @@ def challenge_scenes(values) -> list:
 
 
 #: ``--suite`` values of ``glovla eval``.
-EVAL_SUITES = ("libero_object", "libero_challenge", "libero_plus_object")
+EVAL_SUITES = ("libero_object", "libero_challenge", "libero_plus_object", "validation_looks")
+#: the looks ``--suite validation_looks`` evaluates when ``--scenes`` is not given
+DEFAULT_LOOKS = 5
 
 
 def scenes_arg(suite: str, values) -> list:
     """Scenes to evaluate: ``[None]`` (clean) for libero_object; ids for libero_challenge;
-    variant names for libero_plus_object (``--scenes``: axes, groups, tasks or names)."""
+    variant names for libero_plus_object (``--scenes``: axes, groups, tasks or names); ``look-K``
+    ids for validation_looks (default ``look-1`` .. ``look-5``)."""
     if suite not in EVAL_SUITES:
         raise ValueError(f"unknown --suite {suite!r}; valid: {list(EVAL_SUITES)}")
     if suite == "libero_object":
         if values:
-            raise ValueError("--scenes needs --suite libero_challenge or libero_plus_object")
+            raise ValueError("--scenes needs --suite libero_challenge, libero_plus_object or validation_looks")
         return [None]
     if suite == "libero_plus_object":
         from glovla.liberoplus import select
 
         return [v.name for v in select(values)]
+    if suite == "validation_looks":
+        from glovla.randomization import look_index
+
+        ids = list(values) if values else [f"look-{k}" for k in range(1, DEFAULT_LOOKS + 1)]
+        for v in ids:
+            try:
+                look_index(v)
+            except KeyError as e:
+                raise ValueError(f"--scenes {v!r}: {e.args[0]}") from None
+        return ids
     return challenge_scenes(values)
 
 

@@ -226,7 +226,8 @@ def register(sub) -> None:
     ev.add_argument("--suite", default="libero_object", choices=list(EVAL_SUITES))
     ev.add_argument("--scenes", nargs="*", help="challenge scenes: ids, difficulties or perturbation types, "
                     "or 'clean' (default with --suite libero_challenge: all 50); LIBERO-Plus variants: axes, "
-                    "'exact', tasks or variant names (default with --suite libero_plus_object: all 2518)")
+                    "'exact', tasks or variant names (default with --suite libero_plus_object: all 2518); "
+                    "validation looks: look-K ids (default with --suite validation_looks: look-1 .. look-5)")
     ev.add_argument("--method", nargs="+", choices=list(METHODS), required=True,
                     help="one or both; with both, --policy takes one spec each, in the same order")
     ev.add_argument("--policy", nargs="+", required=True,

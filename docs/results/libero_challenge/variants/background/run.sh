@@ -7,17 +7,20 @@
 #
 #   bash docs/results/libero_challenge/variants/background/run.sh OUT [STAGE ...]
 #
-# Stages (default: all, in this order): demos, masks, train, clean1 (clean, init states 0-9, both
-# methods), easy0 (the easy tier at init state 0), clean5 (Table I's 5 runs x 10), challenge (all
-# 50 scenes x init states 0-4). WORKERS (default 2) sets the processes of demos, masks and eval.
+# Stages (default: all, in this order): demos, masks, train, looks (the validation that chooses
+# between the recipes without LIBERO-Challenge: 5 held-out looks, glovla.randomization's
+# validation_look, x 10 tasks x init states 0-1, both methods), looks_main (the same episodes with
+# the shipped robust-recipe policies), clean1 (clean, init states 0-9, both methods), easy0 (the
+# easy tier at init state 0), clean5 (Table I's 5 runs x 10), challenge (all 50 scenes x init
+# states 0-4). WORKERS (default 2) sets the processes of demos, masks and eval.
 #
 # Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2), masks ~30 min (85k steps x
 # 2 segmentation renders x ~20 ms / 2), training ~75 min (grasp and place side by side ~40 min,
-# then FullVLA ~35 min), clean1 ~10 min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
+# then FullVLA ~35 min), looks and looks_main ~15 min each, clean1 ~10 min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
 set -euo pipefail
 OUT=${1:?usage: run.sh OUT [STAGE ...]}
 shift
-STAGES=${*:-demos masks train clean1 easy0 clean5 challenge}
+STAGES=${*:-demos masks train looks looks_main clean1 easy0 clean5 challenge}
 G=${GLOVLA:-glovla}
 W=${WORKERS:-2}
 mkdir -p "$OUT"
@@ -36,6 +39,12 @@ for stage in $STAGES; do
     train)
       [ -f "$OUT/clips/manifest.json" ] || $G extract --demos "$OUT"/demos/*_demo.hdf5 --out "$OUT/clips" --r-b 0.30
       train_three "$OUT/clips/grasp_clips.hdf5" "$OUT/clips/place_clips.hdf5" "$OUT"/demos/*_demo.hdf5 ;;
+    looks) eval_both --out "$OUT/eval/looks" --suite validation_looks --runs 1 --episodes 2 --workers "$W" ;;
+    looks_main)
+      M=src/glovla/assets/policies/libero_object rc=0
+      $G eval --method glovla fullvla --policy "ckpt:$M" "ckpt:$M/full" --out "$OUT/eval/looks_main" \
+        --suite validation_looks --runs 1 --episodes 2 --workers "$W" || rc=$?
+      [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc ;;
     clean1) eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10 --workers "$W" ;;
     easy0) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1 --workers "$W" ;;
     clean5) eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
