@@ -201,3 +201,11 @@ def test_table4_is_per_axis_with_the_episode_weighted_average():
     assert rows["GloVLA"][1:] == ["100.0 (3)", "0.0 (1)", "100.0 (3)", "75.0 (4)"]
     assert rows["Δ (points)"][1:] == ["+66.7", "+0.0", "+66.7", "+50.0"]
     assert "1 error episodes left out" in t["title"]
+
+
+def test_scene_group_names_the_kind_of_every_suite():
+    from glovla.evaluation.tables import scene_group
+
+    assert [scene_group(s) for s in (None, "clean", "visual-shift-3", "clutter-1", "medium-02", "hard-10", "look-4")] \
+        == ["clean", "clean", "visual_shift", "clutter", "medium", "hard", "validation looks"]
+    assert scene_group("pick_up_the_butter_and_place_it_in_the_basket_view_30_15_150_2_350_initstate_0") == "camera"

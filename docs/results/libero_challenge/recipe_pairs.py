@@ -14,9 +14,9 @@ Records made under other transport settings that the evaluator would run again a
 import sys
 from collections import Counter
 
-from glovla.challenge import get_scene
 from glovla.evaluation.protocol import RecordStore, resolved_transport
 from glovla.evaluation.reuse import same_under_budgets
+from glovla.evaluation.tables import scene_group
 
 DEFAULTS = resolved_transport({})
 
@@ -34,11 +34,7 @@ def main(robust: str, plain: str, name_a: str = "robust", name_b: str = "plain")
     n, ok = Counter(), Counter()
     for k in both:
         scene, _, _, method = k
-        if scene in (None, "clean"):
-            kind = "clean"
-        else:
-            spec = get_scene(scene)
-            kind = spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
+        kind = scene_group(scene)
         for recipe, recs in (("robust", rob), ("plain", pla)):
             for group in ("all", kind):
                 n[(method, group, recipe)] += 1

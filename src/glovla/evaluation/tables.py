@@ -193,6 +193,25 @@ def failure_table(records: list[dict]) -> dict:
 METHODS = (FULLVLA, GLOVLA)  # display order: the baseline first
 
 
+def scene_group(scene) -> str:
+    """The group an episode's scene is counted in when results are split by kind: ``clean``; a
+    LIBERO-Challenge easy scene's perturbation type (``visual_shift``) or a combined scene's
+    difficulty (``medium``, ``hard``); ``validation looks``; a LIBERO-Plus variant's axis."""
+    from glovla.scenes import spec_of, suite_of
+
+    if is_clean(scene):
+        return "clean"
+    suite = suite_of(scene)
+    if suite == "validation_looks":
+        return "validation looks"
+    if suite == "libero_plus_object":
+        from glovla.liberoplus.variants import parse_variant
+
+        return parse_variant(scene).axis
+    spec = spec_of(scene)
+    return spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
+
+
 def _mean_std(v: list[float]) -> tuple[float | None, float | None]:
     if not v:
         return None, None

@@ -16,9 +16,9 @@ handoffs: ``handoff=clearance place_height=release``).
 import sys
 from collections import Counter
 
-from glovla.challenge import get_scene
 from glovla.evaluation.protocol import RecordStore, resolved_transport
 from glovla.evaluation.reuse import same_under_budgets
+from glovla.evaluation.tables import scene_group
 
 MAIN = resolved_transport({})
 
@@ -26,13 +26,6 @@ MAIN = resolved_transport({})
 def under(r: dict, want: dict) -> bool:
     have = {k: (r.get("transport_config") or {}).get(k, v) for k, v in MAIN.items()}
     return have == want or same_under_budgets(r, have, want)
-
-
-def group_of(scene) -> str:
-    if scene in (None, "clean"):
-        return "clean"
-    spec = get_scene(scene)
-    return spec.perturbations[0].type if spec.difficulty == "easy" else spec.difficulty
 
 
 def main(main_dir: str, variant_dir: str, *overrides: str) -> int:
@@ -46,7 +39,7 @@ def main(main_dir: str, variant_dir: str, *overrides: str) -> int:
         scene, task, _ = k
         cols = {"fullvla": base[(*k, "fullvla")], "glovla": base[(*k, "glovla")], "clearance": var[k]}
         for col, r in cols.items():
-            for g in ("all", group_of(scene), f"task {task}"):
+            for g in ("all", scene_group(scene), f"task {task}"):
                 n[(g, col)] += 1
                 ok[(g, col)] += bool(r["success"]) and not r.get("error")
     groups = sorted({g for g, _ in n}, key=lambda g: (g != "all", g.startswith("task"), g))
