@@ -3,8 +3,8 @@
     python benchmarks/render_cost.py [--image-size 64] [--task alphabet_soup] [--scene clean]
                                      [--steps 60] [--every 3]
 
-One simulator per profile (``reference`` = robosuite's own renderer, ``faithful``, ``fast``; see
-``glovla.sim.render``), all driven by the same random arm motion; every ``--every`` steps each
+One simulator per profile (``reference`` = robosuite's own renderer, ``faithful``, ``fast``,
+``lod``; see ``glovla.sim.render``), all driven by the same random arm motion; every ``--every`` steps each
 renders both cameras, timed per frame and interleaved so load changes hit all profiles alike.
 Prints ms per frame (median over frames) for each profile and camera, the ratio to
 ``reference``, a physics-only step for scale, how many geoms culling dropped, and how far each
@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-PROFILES = ("reference", "faithful", "fast")
+PROFILES = ("reference", "faithful", "fast", "lod")
 
 
 def main() -> None:

@@ -164,3 +164,60 @@ def test_the_upstream_profile_gives_back_mujoco_332s_frames():
     assert np.abs(up - ref).mean() < 0.5 and np.abs(up - ref).max() <= 16
     assert frames["faithful"].mean() < 0.8 * ref.mean()  # why the profile exists
     assert PROFILES["upstream"].linear_textures and not PROFILES["faithful"].linear_textures
+
+
+# ------------------------------------------------------------------ coarse meshes (the lod profile)
+def _grid_mesh(n=21, step=0.001):
+    """A flat n x n vertex grid of ``step`` m spacing, two triangles per square, wound +z."""
+    ys, xs = np.mgrid[0:n, 0:n]
+    vert = np.stack([xs.ravel() * step, ys.ravel() * step, np.zeros(n * n)], 1)
+    i = (ys[:-1, :-1] * n + xs[:-1, :-1]).ravel()
+    face = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
+    return vert, face
+
+
+def test_vertex_clustering_keeps_original_vertices_and_drops_collapsed_and_repeated_faces():
+    from glovla.sim.meshes import cluster_faces
+
+    vert, face = _grid_mesh()
+    kept, tri = cluster_faces(vert, face, 0.0001)  # a cell smaller than the spacing: every face stays
+    np.testing.assert_array_equal(kept, np.arange(len(face)))
+    np.testing.assert_array_equal(tri, face)
+    kept, tri = cluster_faces(vert, face, 0.005)
+    assert 0 < len(tri) < 0.1 * len(face)  # 800 faces -> a few dozen
+    assert np.all(np.diff(kept) > 0) and kept.max() < len(face)
+    assert np.all((tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2]))
+    assert len(np.unique(np.sort(tri, axis=1), axis=0)) <= len(tri)  # (a repeat would be the same winding)
+    rolled = np.array([np.roll(t, -np.argmin(t)) for t in tri])
+    assert len(np.unique(rolled, axis=0)) == len(tri)  # no face twice with one winding
+    # each corner moved to a vertex of its own cell, at most a cell's diagonal away
+    moved = np.linalg.norm(vert[tri] - vert[face[kept]], axis=2)
+    assert moved.max() <= 0.005 * np.sqrt(3) + 1e-12
+    with pytest.raises(ValueError, match="cell"):
+        cluster_faces(vert, face, 0.0)
+
+
+@pytest.mark.sim
+def test_the_lod_profile_draws_coarse_meshes_and_leaves_the_physics_model_alone(sim):
+    from glovla.scenes import simulator
+
+    sim.reset("milk", 0)
+    before = sim.observe(pixels=True)
+    ref = sim.raw_env.env.sim.model._model
+    with simulator(SimConfig(image_size=64, render_profile="lod")) as lod:
+        obs = lod.reset("milk", 0)
+        img = lod.observe(pixels=True)
+        stats = lod.renderer.lod
+        m = lod.raw_env.env.sim.model._model  # after the upload: the meshes the faithful model has
+        for name in ("mesh_face", "mesh_facenum", "mesh_facenormal", "mesh_facetexcoord", "mesh_vert"):
+            np.testing.assert_array_equal(getattr(m, name), getattr(ref, name), err_msg=name)
+        for a in _moves(10):
+            lod.step(a)
+            sim.step(a)
+        np.testing.assert_array_equal(lod.get_state(), sim.get_state())  # the same physics
+    np.testing.assert_array_equal(obs["state"], before["state"])
+    assert stats["meshes"] >= 10 and stats["faces_after"] < 0.5 * stats["faces_before"]
+    for key in ("image", "wrist_image"):
+        d = np.abs(img[key].astype(int) - before[key].astype(int)).max(axis=-1)
+        # silhouettes move by up to a cell (4 mm): ~5 % of the pixels by more than 8 levels at 64 px
+        assert 0.0 < (d > 8).mean() < 0.12 and d.mean() < 4.0, key

@@ -33,6 +33,9 @@ faithful      yes      model   capped    ``reference``'s to within 2 levels (the
 fast          yes      off     capped    differ at edges; measured by ``benchmarks/render_cost.py``
 upstream      yes      model   linear,   MuJoCo 3.3.2's frames, i.e. LIBERO's reference stack's
                                capped    (checked against a 3.3.2 frame by the simulator tests)
+lod           yes      model   capped    meshes drawn coarse (:mod:`glovla.sim.meshes`: vertex
+                                         clustering on a 4 mm grid): silhouettes move by up to a
+                                         cell; measured by ``benchmarks/render_cost.py``
 ============  =======  ======  ========  ========================================================
 
 "capped": the model is built with 2D textures of at most :data:`TEXTURE_CAP_PX` px (only the
@@ -40,8 +43,8 @@ basket's 4096 px scan is larger), which saves ~135 MB per worker (:mod:`glovla.s
 
 ``faithful`` is the default, and the look our demos and policies were made with. ``upstream``
 is for policies trained on LIBERO's own data (``glovla eval`` picks it for remote policies).
-``fast`` is for exploration: a number produced with it is not comparable with one produced with
-the others until both policies are re-evaluated under it.
+``fast`` and ``lod`` are for exploration: a number produced with one is not comparable with one
+produced with the others until both policies are re-evaluated under it.
 """
 
 from __future__ import annotations
@@ -62,22 +65,30 @@ class RenderProfile:
             on a MuJoCo without texture colour spaces).
         max_texture_px: build the model with 2D textures shrunk to this size, px
             (:mod:`glovla.sim.textures`); ``None`` = as LIBERO ships them.
+        mesh_cell_m: draw meshes of more than :data:`LOD_MIN_FACES` faces vertex-clustered on a
+            grid of this cell, m (:mod:`glovla.sim.meshes`; the physics keeps the originals);
+            ``None`` = as the model has them.
     """
 
     cull: bool
     msaa: bool
     linear_textures: bool = False
     max_texture_px: int | None = None
+    mesh_cell_m: float | None = None
 
 
 #: px: the texture cap of the profiles that use one (frames within 2 levels, glovla.sim.textures)
 TEXTURE_CAP_PX = 2048
+#: the ``lod`` profile's vertex-clustering cell, m, and the smallest mesh it coarsens, faces
+LOD_CELL_M = 0.004
+LOD_MIN_FACES = 2000
 
 PROFILES: dict[str, RenderProfile] = {
     "reference": RenderProfile(cull=False, msaa=True),
     "faithful": RenderProfile(cull=True, msaa=True, max_texture_px=TEXTURE_CAP_PX),
     "fast": RenderProfile(cull=True, msaa=False, max_texture_px=TEXTURE_CAP_PX),
     "upstream": RenderProfile(cull=True, msaa=True, linear_textures=True, max_texture_px=TEXTURE_CAP_PX),
+    "lod": RenderProfile(cull=True, msaa=True, max_texture_px=TEXTURE_CAP_PX, mesh_cell_m=LOD_CELL_M),
 }
 DEFAULT_PROFILE = "faithful"
 #: the profile for policies trained on images of LIBERO's reference stack (MuJoCo 3.3.2)
@@ -85,7 +96,7 @@ UPSTREAM_PROFILE = "upstream"
 #: Profiles whose frames agree share a class (``reference`` and ``faithful``: the same geoms drawn,
 #: bit for bit on one model; the texture cap keeps them within 2 levels); records made under one
 #: class are never mixed with another's.
-PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast", "upstream": "upstream"}
+PIXEL_CLASS = {"reference": "exact", "faithful": "exact", "fast": "fast", "upstream": "upstream", "lod": "lod"}
 
 #: Bounding spheres are inflated by this factor plus :data:`CULL_SLACK_M` before the test, so
 #: float round-off in the frustum planes can never drop a geom that reaches into the view.
@@ -167,6 +178,7 @@ class FrameRenderer:
         self.drawn_geoms = 0  # geoms handed to mjr_render, summed over frames
         self.culled_geoms = 0  # geoms culling dropped, summed over frames
         self.ctx = None
+        self.lod = None  # what the profile's coarse meshes replaced (glovla.sim.meshes), if any
         self._attach()
         if self.profile.linear_textures:
             self._linear_textures()
@@ -185,6 +197,11 @@ class FrameRenderer:
             ctx.con.free()
             ctx._set_mujoco_context_and_buffers()
         self.ctx = ctx
+        if self.profile.mesh_cell_m is not None:  # a new context holds the model's own meshes
+            from glovla.sim.meshes import upload_coarse_meshes
+
+            ctx.gl_ctx.make_current()
+            self.lod = upload_coarse_meshes(self.model, ctx.con, self.profile.mesh_cell_m, LOD_MIN_FACES)
 
     def _linear_textures(self) -> None:
         """Mark every texture linear and upload them again (a context made later uploads them so)."""
