@@ -93,3 +93,17 @@ def test_a_validation_look_retextures_only_the_arena(sim):
     assert diff[~arena].mean() < 0.5 * diff[arena].mean()  # robot and objects keep their look (reflected light aside)
     sim.reset("milk", 3, scene="look-3")
     assert np.abs(sim.observe(pixels=True)[K.IMAGE].astype(int) - px).mean() > 5  # another look
+
+
+@pytest.mark.sim
+def test_eval_on_a_validation_look_records_its_suite_and_scene(tmp_path):
+    from glovla.cli import main
+    from glovla.evaluation.protocol import RecordStore
+
+    assert main(["eval", "--suite", "validation_looks", "--scenes", "look-1", "--tasks", "milk", "--method",
+                 "glovla", "--policy", "oracle", "--runs", "1", "--episodes", "1", "--out", str(tmp_path),
+                 "--json"]) == 0
+    (r,) = RecordStore(tmp_path).load()
+    assert (r["suite"], r["scene"], r["task"], r["init_index"], r["error"]) == \
+        ("validation_looks", "look-1", "milk", 0, None)
+    assert r["success"]  # the look changes no physics: the privileged local policies still succeed
