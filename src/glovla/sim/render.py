@@ -35,7 +35,8 @@ upstream      yes      model   linear,   MuJoCo 3.3.2's frames, i.e. LIBERO's re
                                capped    (checked against a 3.3.2 frame by the simulator tests)
 lod           yes      model   capped    meshes drawn coarse (:mod:`glovla.sim.meshes`: vertex
                                          clustering on a 4 mm grid): silhouettes move by up to a
-                                         cell; measured by ``benchmarks/render_cost.py``
+                                         cell (11.6 % of the pixels at 64 px, 2.6x cheaper than
+                                         ``faithful``; ``benchmarks/render_cost.py``)
 ============  =======  ======  ========  ========================================================
 
 "capped": the model is built with 2D textures of at most :data:`TEXTURE_CAP_PX` px (only the
