@@ -11,6 +11,7 @@ policies, cream cheese at init state 1: the hand stops ~2.4 cm above the box cen
 import argparse
 
 import numpy as np
+from contacts import print_contacts
 
 
 def main() -> None:
@@ -19,8 +20,6 @@ def main() -> None:
     ap.add_argument("--init", type=int, default=1)
     ap.add_argument("--policy", default="ckpt:src/glovla/assets/policies/libero_object")
     args = ap.parse_args()
-
-    import mujoco
 
     from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.policies.factory import make_policies
@@ -36,14 +35,7 @@ def main() -> None:
                 o = sim.observe()
                 rel = np.asarray(o["eef_pos"]) - np.asarray(o["object_center"])
                 print(f"t {sim.t}: eef - center {np.round(rel, 4)}, fingers {np.round(o['gripper_qpos'], 4)}")
-                inner = sim.raw_env.env
-                m, d = inner.sim.model._model, inner.sim.data._data
-                for i in range(d.ncon):
-                    con = d.contact[i]
-                    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
-                             for g in (con.geom1, con.geom2)]
-                    if any("gripper" in n or "finger" in n for n in names):
-                        print(f"    contact {names[0]} - {names[1]} at {np.round(con.pos, 3)}")
+                print_contacts(sim, lambda names: any("gripper" in n or "finger" in n for n in names))
             return real(a)
 
         sim.step = step

@@ -11,6 +11,7 @@ its first open command on, by a straight retreat upward (open gripper) and print
 import argparse
 
 import numpy as np
+from contacts import print_contacts
 
 
 class RetreatAfterRelease:
@@ -40,8 +41,6 @@ def main() -> None:
     ap.add_argument("--inits", type=int, nargs="+", default=[0, 3, 4, 7, 8])
     args = ap.parse_args()
 
-    import mujoco
-
     from glovla.evaluation.episode import EpisodeConfig, run_episode
     from glovla.policies.factory import make_policies
     from glovla.scenes import simulator
@@ -55,14 +54,7 @@ def main() -> None:
                 lo, hi = sim.object_bounds()
                 blo, bhi = sim.basket_bounds()
                 print(f"  t {sim.t}: carton {np.round(lo, 3)} .. {np.round(hi, 3)}, basket top z {bhi[2]:.3f}")
-                inner = sim.raw_env.env
-                m, d = inner.sim.model._model, inner.sim.data._data
-                for i in range(d.ncon):
-                    con = d.contact[i]
-                    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
-                             for g in (con.geom1, con.geom2)]
-                    if any("orange_juice" in n for n in names):
-                        print(f"    contact {names[0]} - {names[1]} at {np.round(con.pos, 3)}")
+                print_contacts(sim, lambda names: any("orange_juice" in n for n in names))
             return real(a)
 
         for init in args.inits:

@@ -84,16 +84,8 @@ _ORIENTATIONS = {"as_rendered": (False, False), "rows_flipped": (True, False),
                  "columns_flipped": (False, True), "turned_180": (True, True)}
 
 
-def _orient(img: np.ndarray, flips: tuple[bool, bool]) -> np.ndarray:
-    if flips[0]:
-        img = img[::-1]
-    if flips[1]:
-        img = img[:, ::-1]
-    return img
-
-
 def _orient_frames(frames: np.ndarray, flips: tuple[bool, bool]) -> np.ndarray:
-    """:func:`_orient` of every frame of a (T, S, S[, C]) stack."""
+    """Every frame of a (T, S, S[, C]) stack with its rows and/or columns flipped."""
     if flips[0]:
         frames = frames[:, ::-1]
     if flips[1]:
@@ -121,14 +113,16 @@ def add_background_masks(path: str | Path, tol: float = MASK_CHECK_TOL, progress
 
     The file is rewritten atomically (a killed run leaves it as it was); demos that already have
     masks are kept as they are, so a rerun only does what is missing. Cost: one segmentation
-    render per camera and step (~20-30 ms each at 64 px here) plus four RGB frames per demo.
+    render per camera and step (~20-30 ms each at 64 px, one ad hoc measurement under load)
+    plus four RGB frames per demo.
 
     Returns ``file``, ``demos``, ``masked`` (demos given masks now), ``kept`` (had them),
     ``orientation``, ``frame_diff_max`` (grey levels) and ``background_fraction`` (agentview,
     wrist: the mean share of arena pixels over the new masks).
     """
-    from glovla.datafile import MASK_KEYS
+    from glovla.datafile import MASK_KEYS, env_args_of, sim_config_of, task_of_file
     from glovla.io import atomic_hdf5
+    from glovla.sim import get_task
 
     path = Path(path)
     with open_demos(path) as f:
@@ -141,32 +135,30 @@ def add_background_masks(path: str | Path, tol: float = MASK_CHECK_TOL, progress
                 if k not in f["data"][n].get("obs", {}):
                     raise fail(path, n, f"obs/{k}", "missing key (masks label the recorded images; there are none)")
         randomization = f["data"].attrs.get("randomization")
+        # a clip file of several tasks names each clip's task on the clip
+        tasks = {n: get_task(str(f["data"][n].attrs["task"])) if "task" in f["data"][n].attrs else None
+                 for n in todo}
+        if any(t is None for t in tasks.values()):
+            file_task = task_of_file(f)
+            tasks = {n: t or file_task for n, t in tasks.items()}
     summary = {"file": str(path), "demos": len(names), "masked": 0, "kept": len(names) - len(todo),
                "orientation": None, "frame_diff_max": None, "background_fraction": None}
     if not todo:
         return summary
     from tqdm import tqdm
 
-    from glovla.datafile import env_args_of, sim_config_of, task_of_file
     from glovla.scenes import simulator
-    from glovla.sim import get_task
 
     args = env_args_of(path)
-    sim, scene = simulator(sim_config_of(args)), args["env_kwargs"].get("scene")
-    with open_demos(path) as f:  # a clip file of several tasks names each clip's task on the clip
-        tasks = {n: get_task(str(f["data"][n].attrs["task"])) if "task" in f["data"][n].attrs else None
-                 for n in todo}
-        if any(t is None for t in tasks.values()):
-            file_task = task_of_file(f)
-            tasks = {n: t or file_task for n, t in tasks.items()}
+    sim_config, scene = sim_config_of(args), args["env_kwargs"].get("scene")
     if randomization is not None:  # the randomized-look variant: the same look from the same init state
         from glovla.randomization import RandomizedScene, config_from_overrides
 
         scene = RandomizedScene(config_from_overrides(json.loads(randomization)))
-    cams = {"agentview_rgb": sim.config.agentview_camera, "eye_in_hand_rgb": sim.config.wrist_camera}
+    cams = {"agentview_rgb": sim_config.agentview_camera, "eye_in_hand_rgb": sim_config.wrist_camera}
     masks: dict[str, dict[str, np.ndarray]] = {}
     worst, orientation, fractions = 0.0, None, []
-    with sim, open_demos(path) as f:
+    with simulator(sim_config) as sim, open_demos(path) as f:
         for name in tqdm(todo, desc=f"masks {path.name}", unit="demo", disable=not progress):
             g = f["data"][name]
             states = read_demo(f, name)["states"]
@@ -186,7 +178,8 @@ def add_background_masks(path: str | Path, tol: float = MASK_CHECK_TOL, progress
                     for k, cam in cams.items():
                         rec = g["obs"][k][t].astype(np.float64)
                         now = sim.render(cam).astype(np.float64)
-                        diffs = {o: float(np.abs(_orient(now, fl) - rec).mean()) for o, fl in _ORIENTATIONS.items()}
+                        diffs = {o: float(np.abs(_orient_frames(now[None], fl)[0] - rec).mean())
+                                 for o, fl in _ORIENTATIONS.items()}
                         best = min(diffs, key=diffs.get)
                         if diffs[best] > tol or (orientation is not None and best != orientation):
                             raise DemoFileError(

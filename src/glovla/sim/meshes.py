@@ -3,10 +3,11 @@
 A LIBERO-Object frame costs what its triangles cost on Mesa's software rasterizer: alphabet
 soup's scene draws ~309 k visual triangles, of which the 16 meshes with more than 5 000 faces
 (the arm's links, the basket's scan, the scanned groceries) hold 278 k; hiding those 16 took an
-agentview frame at 64 px from ~90 to ~10 ms (one measurement with two evaluation workers on the
-cores). At 64 or 128 px most of those triangles are smaller than a pixel. Clustering a mesh's
-vertices on a grid of cell ``c`` and keeping one original vertex per cell (the one nearest the
-cell's mean; Rossignac and Borrel's vertex clustering) leaves a mesh whose corners lie within
+agentview frame at 64 px from 92.7 to 10.0 ms, a wrist frame from 46.0 to 4.1 ms
+(``docs/results/rendering/lod/heavy_meshes.py``, with a demo generation on the other core). At 64
+or 128 px most of those triangles are smaller than a pixel. Clustering a mesh's vertices on a
+grid of cell ``c`` and keeping one original vertex per cell (the one nearest the cell's mean;
+Rossignac and Borrel's vertex clustering) leaves a mesh whose corners lie within
 ``c * sqrt(3)`` of where they were, with far fewer faces.
 
 Only what the renderer draws changes. The coarse faces are written into the model for the time
