@@ -10,8 +10,8 @@ rate: chunks of H = 10 actions, n_act = 8 executed, re-query):
   client): LIBERO's ``OffScreenRenderEnv`` with robosuite's camera observables on, so robosuite
   renders both cameras inside every ``env.step`` (warm-up included) whether or not the policy
   is queried; images from robosuite's observation dict, rotated 180 degrees; the state in our
-  policies' convention. None of our rendering work is in it (robosuite's renderer, its own
-  simulator);
+  policies' convention. None of our rendering or physics-step work is in it (robosuite's
+  renderer, its own simulator, its controller's own ``mj_forward`` and substep control);
 - ``fullvla``: our runner, which renders only on the steps where the policy is queried;
 - ``glovla``: our hybrid policy (the transport controller needs no pixels at all).
 
@@ -53,8 +53,9 @@ def reference_loop_simulator(size: int):
             finally:
                 envs.OffScreenRenderEnv = original
 
-    return CameraObservablesSim(SimConfig(image_size=size, render_profile="reference", robosuite_observables=True),
-                                scenes=resolve)
+    # robosuite's physics step as it is too: its controller's own mj_forward, its substep control
+    return CameraObservablesSim(SimConfig(image_size=size, render_profile="reference", robosuite_observables=True,
+                                          duplicate_forward=True, lean_control=False), scenes=resolve)
 
 
 def check_reference_frames(ref, sim) -> None:

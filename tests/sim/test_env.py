@@ -108,7 +108,7 @@ def test_robosuite_observables_off_leave_the_dynamics_and_frames_unchanged(sim):
 def test_skipping_the_controllers_duplicate_forward_leaves_every_state_bit_identical(sim):
     """robosuite's OSC controller recomputes mj_forward on the state the environment has just
     forwarded; skipping it (the default) changes no state, across a reset too, and saves one
-    mj_forward per physics substep."""
+    mj_forward per physics substep (with the split substeps of lean control, all but one)."""
     import mujoco
 
     from glovla.scenes import simulator
@@ -140,4 +140,54 @@ def test_skipping_the_controllers_duplicate_forward_leaves_every_state_bit_ident
                     counts[name] = calls["n"]
                 np.testing.assert_array_equal(twice.get_state(), sim.get_state(), err_msg=f"init {init} step {i}")
             substeps = 25  # 500 Hz physics, 20 Hz control
-            assert counts["twice"] - counts["once"] == substeps, counts
+            # robosuite: the environment's and the controller's on every substep; the default: the
+            # policy substep's own only (the controller's skipped; the other 24 substeps start
+            # with mj_step1, glovla.sim.lean_control)
+            assert counts == {"twice": 2 * substeps, "once": 1}, counts
+
+
+def test_lean_substep_control_leaves_every_state_and_control_bit_identical(sim):
+    """glovla.sim.lean_control does the OSC arithmetic of the 24 non-policy substeps without
+    robosuite's bookkeeping, as MuJoCo's split step (mj_step1 / control / mj_step2): every state
+    and actuator control equals robosuite's own path, over gripper closes and opens and a second
+    reset (a new controller), and both really run."""
+    import mujoco
+
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+    from glovla.sim.lean_control import LeanArmControl
+
+    calls = {"n": 0, "step1": 0}
+    real, real_step1 = LeanArmControl.substep, mujoco.mj_step1
+
+    def counting(self, action):
+        calls["n"] += 1
+        return real(self, action)
+
+    def counting_step1(m, d):
+        calls["step1"] += 1
+        return real_step1(m, d)
+
+    with simulator(SimConfig(image_size=64, lean_control=False)) as plain:
+        for init in (1, 2):
+            plain.reset("butter", init)
+            sim.reset("butter", init)
+            assert sim.config.lean_control and sim.lean_control_off is None
+            assert plain.lean_control_off == "off in SimConfig"
+            np.testing.assert_array_equal(plain.get_state(), sim.get_state())
+            rng = np.random.default_rng(10 + init)
+            for i in range(40):
+                a = np.r_[0.8 * rng.uniform(-1, 1, 6), [1.0 if (i // 10) % 2 else -1.0]]
+                plain.step(a)
+                calls["n"] = calls["step1"] = 0
+                LeanArmControl.substep, mujoco.mj_step1 = counting, counting_step1
+                try:
+                    sim.step(a)
+                finally:
+                    LeanArmControl.substep, mujoco.mj_step1 = real, real_step1
+                # 25 substeps, the first robosuite's policy step
+                assert calls == {"n": 24, "step1": 24}, calls
+                np.testing.assert_array_equal(plain.get_state(), sim.get_state(), err_msg=f"init {init} step {i}")
+                np.testing.assert_array_equal(plain.raw_env.env.sim.data.ctrl, sim.raw_env.env.sim.data.ctrl)
+            gp, gs = plain.raw_env.env.robots[0].gripper, sim.raw_env.env.robots[0].gripper
+            np.testing.assert_array_equal(gp.current_action, gs.current_action)

@@ -29,6 +29,8 @@ from glovla import constants as K
 from glovla.errors import InitStateError
 from glovla.geometry import Rotation
 from glovla.sim.bodies import BodyBox
+from glovla.sim.lean_control import LeanArmControl
+from glovla.sim.lean_control import unsupported as unsupported_lean
 from glovla.sim.libero_setup import libero_path, setup_libero
 from glovla.sim.render import DEFAULT_PROFILE, FrameRenderer
 from glovla.sim.render import profile as render_profile
@@ -84,6 +86,14 @@ class SimConfig:
             sets ``ctrl`` only after reading), so the second call recomputes the same values; off
             by default, it is skipped (:class:`_ForwardOnce`; states bit-identical,
             ``tests/sim/test_env.py``; ``benchmarks/forward_once.py``).
+        lean_control: run the arm control of the 24 physics substeps between two policy steps
+            without robosuite's Python bookkeeping, and (with robosuite's observables and the
+            duplicate forward off) those substeps as MuJoCo's split step, ``mj_step1`` /
+            control / ``mj_step2``, instead of ``mj_forward`` / control / ``mj_step``
+            (:mod:`glovla.sim.lean_control`: the same numpy and MuJoCo arithmetic, states
+            bit-identical, ``tests/sim/test_env.py``; ``benchmarks/control_step.py``).
+            Environments it does not apply to keep robosuite's path
+            (:attr:`LiberoSim.lean_control_off`).
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
@@ -92,6 +102,7 @@ class SimConfig:
     render_profile: str = DEFAULT_PROFILE
     robosuite_observables: bool = False
     duplicate_forward: bool = False
+    lean_control: bool = True
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
@@ -248,6 +259,8 @@ class LiberoSim:
         self._renderer: FrameRenderer | None = None
         self.t = 0  # control steps since the end of warm-up
         self.renders = 0  # camera frames rendered since construction
+        #: why the built environment keeps robosuite's substep control (None: lean control is on)
+        self.lean_control_off: str | None = "not built yet"
         _LIVE.add(self)
 
     # ------------------------------------------------------------------ building
@@ -312,6 +325,10 @@ class LiberoSim:
             inner._update_observables = lambda force=False: None
         if not self.config.duplicate_forward:
             _ForwardOnce.install(inner)
+        self.lean_control_off = "off in SimConfig" if not self.config.lean_control else unsupported_lean(inner)
+        if self.lean_control_off is None:
+            LeanArmControl.install(inner, split=not (self.config.robosuite_observables
+                                                     or self.config.duplicate_forward))
         self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
         self._boxes = {name: BodyBox(inner.sim.model, body) for name, body in inner.obj_body_id.items()}
         self._basket_box = self._boxes[task.basket_name]

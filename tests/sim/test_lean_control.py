@@ -1,0 +1,45 @@
+"""glovla.sim.lean_control's guard on literal stand-ins (no simulator is built)."""
+
+from types import SimpleNamespace
+
+import pytest
+
+from glovla.sim.lean_control import LeanArmControl, unsupported
+
+
+def _osc(**overrides):
+    from robosuite.controllers.osc import OperationalSpaceController
+
+    c = OperationalSpaceController.__new__(OperationalSpaceController)  # attributes only, no sim
+    c.interpolator_pos = c.interpolator_ori = None
+    c.impedance_mode = "fixed"
+    for k, v in overrides.items():
+        setattr(c, k, v)
+    return c
+
+
+def _env(controller, robots=1, gripper=None):
+    from robosuite.models.grippers.panda_gripper import PandaGripper
+
+    gripper = gripper or PandaGripper.__new__(PandaGripper)
+    robot = SimpleNamespace(controller=controller, has_gripper=True, gripper=gripper)
+    return SimpleNamespace(robots=[robot] * robots)
+
+
+def test_the_libero_setting_is_supported():
+    assert unsupported(_env(_osc())) is None
+
+
+@pytest.mark.parametrize("env, words", [
+    (lambda: _env(_osc(), robots=2), "one robot"),
+    (lambda: _env(SimpleNamespace()), "not robosuite's OSC"),
+    (lambda: _env(_osc(interpolator_pos=object())), "interpolates"),
+    (lambda: _env(_osc(impedance_mode="variable")), "impedance"),
+    (lambda: _env(_osc(), gripper=SimpleNamespace(format_action=lambda a: a)), "Panda gripper"),
+])
+def test_anything_else_keeps_robosuites_path_with_a_reason(env, words):
+    inner = env()
+    reason = unsupported(inner)
+    assert reason is not None and words in reason
+    with pytest.raises(ValueError, match=words):
+        LeanArmControl.install(inner)
