@@ -66,6 +66,12 @@ OSC_POS_SCALE_M = 0.05
 BASKET_SLOT_SPACING_M = 0.08
 OSC_ROT_SCALE_RAD = 0.5
 
+#: Largest mean |difference| (grey levels, 0-255) between a recorded frame and the same state
+#: rendered again for background masks to count as aligned with it (``glovla demos masks``).
+#: Frames of one simulator set-up agree within 2 levels across rendering profiles and texture
+#: caps (``glovla.sim.textures``).
+MASK_CHECK_TOL = 3.0
+
 
 @dataclass(frozen=True)
 class SuiteSpec:

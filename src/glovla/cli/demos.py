@@ -177,9 +177,7 @@ def register(sub) -> None:
     mk.add_argument("files", nargs="+", help="HDF5 demo or clip files with states and images (rewritten atomically; "
                                              "demos that have masks are kept)")
     mk.add_argument("--workers", type=int, default=1, help="files masked at once, one process each")
-    from glovla.expert.recording import MASK_CHECK_TOL
-
-    mk.add_argument("--tol", type=float, default=MASK_CHECK_TOL,
+    mk.add_argument("--tol", type=float, default=K.MASK_CHECK_TOL,
                     help="largest mean grey-level difference between a recorded frame and its state rendered "
                          "again (the check that the masks fit the file's pixels)")
     mk.add_argument("--json", action="store_true")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from glovla import constants as K
 from glovla.datafile import DemoFileError, demo_names, fail, open_demos, read_demo
 
 
@@ -73,10 +74,7 @@ def replay(path: str | Path, sim=None, tol: float = 1e-6) -> dict:
     return {"file": str(path), "tolerance": tol, "demos": rows, "all_ok": all(r["ok"] for r in rows)}
 
 
-#: Largest mean |difference| (grey levels, 0-255) between a recorded frame and the same state
-#: rendered again for the masks to count as aligned with it. Frames of one simulator set-up
-#: agree within 2 levels across rendering profiles and texture caps (``glovla.sim.textures``).
-MASK_CHECK_TOL = 3.0
+MASK_CHECK_TOL = K.MASK_CHECK_TOL  # the masks' alignment check (glovla.constants)
 
 #: Orientations a file's images may have relative to :meth:`LiberoSim.render`'s (ours: the
 #: openpi 180-degree turn): name -> (flip rows, flip columns).
