@@ -197,6 +197,26 @@ def test_vertex_clustering_keeps_original_vertices_and_drops_collapsed_and_repea
         cluster_faces(vert, face, 0.0)
 
 
+def test_the_clustering_cache_returns_the_same_faces_per_mesh_and_cell_and_stays_bounded(monkeypatch):
+    from glovla.sim import meshes
+
+    monkeypatch.setattr(meshes, "_COARSE", meshes.OrderedDict())
+    monkeypatch.setattr(meshes, "COARSE_CACHE_SIZE", 2)
+    calls = []
+    real = meshes.cluster_faces
+    monkeypatch.setattr(meshes, "cluster_faces", lambda *a: calls.append(a[2]) or real(*a))
+    vert, face = _grid_mesh()
+    first = meshes.coarse_faces(vert, face, 0.005)
+    first[1][:] = -1  # a copy: writing to it leaves the cache alone
+    again = meshes.coarse_faces(vert.copy(), face.copy(), 0.005)  # equal arrays, other objects
+    assert calls == [0.005]
+    for got, want in zip(again, real(vert, face, 0.005)):
+        np.testing.assert_array_equal(got, want)
+    meshes.coarse_faces(vert, face, 0.004)
+    meshes.coarse_faces(vert + 1.0, face, 0.005)  # other vertices: another entry
+    assert calls == [0.005, 0.004, 0.005] and len(meshes._COARSE) == 2  # the oldest dropped
+
+
 @pytest.mark.sim
 def test_the_lod_profile_draws_coarse_meshes_and_leaves_the_physics_model_alone(sim):
     from glovla.scenes import simulator

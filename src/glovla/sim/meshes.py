@@ -23,7 +23,35 @@ both policies are re-evaluated under it.
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
+
 import numpy as np
+
+#: Meshes whose clustering a process keeps (least recently used dropped first): a worker meets
+#: the same arm, basket and groceries in every scene; clustering them took ~2 s of a build.
+COARSE_CACHE_SIZE = 64
+_COARSE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+
+
+def coarse_faces(vert: np.ndarray, face: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cluster_faces`, remembered per (vertices, faces, cell) in this process (bounded by
+    :data:`COARSE_CACHE_SIZE`); returns copies, so callers may write to them."""
+    vert, face = np.ascontiguousarray(vert), np.ascontiguousarray(face)
+    h = hashlib.blake2b(digest_size=16)
+    for part in (vert.dtype.str.encode(), str(vert.shape).encode(), vert.tobytes(),
+                 face.dtype.str.encode(), str(face.shape).encode(), face.tobytes(), repr(float(cell)).encode()):
+        h.update(part)
+    key = h.digest()
+    hit = _COARSE.get(key)
+    if hit is None:
+        hit = cluster_faces(vert, face, cell)
+        _COARSE[key] = hit
+        while len(_COARSE) > COARSE_CACHE_SIZE:
+            _COARSE.popitem(last=False)
+    else:
+        _COARSE.move_to_end(key)
+    return hit[0].copy(), hit[1].copy()
 
 
 def cluster_faces(vert: np.ndarray, face: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
@@ -82,7 +110,7 @@ def upload_coarse_meshes(model, con, cell: float, min_faces: int) -> dict:
         fa, va, nv = int(model.mesh_faceadr[i]), int(model.mesh_vertadr[i]), int(model.mesh_vertnum[i])
         sl = slice(fa, fa + nf)
         saved = (model.mesh_face[sl].copy(), model.mesh_facenormal[sl].copy(), model.mesh_facetexcoord[sl].copy())
-        kept, tri = cluster_faces(model.mesh_vert[va:va + nv], saved[0], cell)
+        kept, tri = coarse_faces(model.mesh_vert[va:va + nv], saved[0], cell)
         k = len(kept)
         try:
             model.mesh_face[fa:fa + k] = tri
