@@ -12,7 +12,10 @@
 # validation_look, x 10 tasks x init states 0-1, both methods), looks_main (the same episodes with
 # the shipped robust-recipe policies), clean1 (clean, init states 0-9, both methods), easy0 (the
 # easy tier at init state 0), clean5 (Table I's 5 runs x 10), challenge (all 50 scenes x init
-# states 0-4). WORKERS (default 2) sets the processes of demos, masks and eval.
+# states 0-4); looks_both, challenge_both, clean5_both: GloVLA alone with both handoffs where the
+# demos are (--transport handoff=clearance place_height=release; FullVLA has no handoff, so its
+# records of the stages above pair with them). WORKERS (default 2) sets the processes of demos,
+# masks and eval.
 #
 # Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2), masks ~30 min (85k steps x
 # 2 segmentation renders x ~20 ms / 2), training ~75 min (grasp and place side by side ~40 min,
@@ -28,6 +31,12 @@ git rev-parse HEAD >> "$OUT/revision.txt"
 TASKS="alphabet_soup cream_cheese salad_dressing bbq_sauce ketchup tomato_sauce butter milk chocolate_pudding orange_juice"
 TRAIN_FLAGS="--augment robust_bg"
 . "$(dirname "$0")/../../../lib.sh"
+glovla_both() {  # GloVLA with both handoffs; exit 3 (some errors) is kept going
+  local rc=0 P="$OUT/ckpt"
+  $G eval --method glovla --policy "grasp=ckpt:$P/grasp,place=ckpt:$P/place" \
+    --transport handoff=clearance place_height=release --workers "$W" "$@" || rc=$?
+  [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
+}
 for stage in $STAGES; do
   echo "== stage $stage ($(date -u +%H:%M:%S))"
   case $stage in
@@ -49,6 +58,9 @@ for stage in $STAGES; do
     easy0) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1 --workers "$W" ;;
     clean5) eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
     challenge) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --runs 1 --episodes 5 --workers "$W" ;;
+    looks_both) glovla_both --out "$OUT/eval/looks_both" --suite validation_looks --runs 1 --episodes 2 ;;
+    challenge_both) glovla_both --out "$OUT/eval/challenge_both" --suite libero_challenge --runs 1 --episodes 5 ;;
+    clean5_both) glovla_both --out "$OUT/eval/clean_both" --runs 5 --episodes 10 ;;
     *) echo "unknown stage $stage" >&2; exit 2 ;;
   esac
 done
