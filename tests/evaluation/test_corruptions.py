@@ -79,4 +79,9 @@ def test_eval_with_a_corruption_records_it(tmp_path, capsys):
     (rec,) = [json.loads(x) for x in (tmp_path / "records.jsonl").read_text().splitlines()]
     assert rec["corruption"] == "dark" and rec["policy_id"] == "oracle|corruption=dark" and rec["success"]
     assert rec["render_profile"] == "faithful" and rec["worker_rss_mb"] > 100
+    import os
+    import time
+
+    assert rec["worker_pid"] == os.getpid()  # --workers 1: this process ran it
+    assert 0 < time.time() - rec["finished_unix_s"] < 600
     assert rec["texture_cap_px"] == 2048  # the faithful profile's texture cap (glovla.sim.textures)

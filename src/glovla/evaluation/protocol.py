@@ -12,6 +12,8 @@ the same command skips episodes already recorded without error and retries those
 from __future__ import annotations
 
 import json
+import os
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -222,6 +224,8 @@ def eval_job(job: dict) -> dict:
     # the model's texture size (glovla.sim.textures); records from before it was capped have none
     rec["texture_cap_px"] = render_profile_of(job["render_profile"]).max_texture_px
     rec["worker_rss_mb"] = rss_mb()
+    rec["worker_pid"] = os.getpid()
+    rec["finished_unix_s"] = round(time.time(), 3)
     rec["versions"] = package_versions()
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]

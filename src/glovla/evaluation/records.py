@@ -18,6 +18,9 @@ Schema versions:
   ``retries`` (local recovery; empty before and with ``recovery`` 0).
 - 4: adds ``paths`` (the clearance planner's waypoints; empty before and with the straight law)
   and ``contacts`` (the collision metric; ``None`` before: not measured).
+- 5: adds ``worker_pid`` and ``finished_unix_s`` (which worker ran the episode and when it ended,
+  so a sweep's memory per worker and its elapsed time can be read off its records; ``None``
+  before).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from glovla.errors import UserError
 
-SCHEMA = 4
+SCHEMA = 5
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
@@ -63,7 +66,8 @@ class EpisodeRecord:
 
     Cost: ``policy_queries``, ``policy_time_s`` (s inside ``infer``), ``renders`` (camera frames
     the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after
-    the episode, MiB; ``None`` where not measured).
+    the episode, MiB; ``None`` where not measured), ``worker_pid`` (the worker process's id) and
+    ``finished_unix_s`` (when the episode ended, s since the Unix epoch).
 
     Settings: ``image_size`` (px), ``transport`` (the overrides given), ``transport_config`` (the
     resolved :class:`~glovla.control.transport.TransportConfig`), ``corruption`` (held-out image
@@ -101,6 +105,8 @@ class EpisodeRecord:
     renders: int = 0
     wall_s: float = 0.0
     worker_rss_mb: float | None = None
+    worker_pid: int | None = None
+    finished_unix_s: float | None = None
     image_size: int | None = None
     transport: dict = field(default_factory=dict)
     transport_config: dict | None = None
@@ -129,7 +135,8 @@ class EpisodeRecord:
 
 #: Record fields that say how fast and on what the episode ran, not what happened in it: left out
 #: wherever two runs' records are compared episode by episode.
-MACHINE_FIELDS = frozenset({"wall_s", "policy_time_s", "worker_rss_mb", "versions"})
+MACHINE_FIELDS = frozenset({"wall_s", "policy_time_s", "worker_rss_mb", "worker_pid", "finished_unix_s",
+                            "versions"})
 
 #: Packages whose versions decide what an episode does and sees (physics, controller, scenes,
 #: renderer); a record made under other versions of any of them is not "done" for a rerun.
