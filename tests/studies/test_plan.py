@@ -37,6 +37,36 @@ def test_radius_and_data_efficiency_plans_train_what_each_cell_needs():
     assert [(c.label["demos"], c.method) for c in de.cells] == [
         (n, m) for n in (10, 30, 50) for m in ("fullvla", "glovla")]
     assert "estimated total" in describe(de, 2)
+    assert {s.args["augment"] for s in de.steps if s.kind == "train"} == {"robust"}  # the main recipe
+    assert "masks" not in [s.kind for s in de.steps]
+
+
+def test_a_recipe_that_replaces_backgrounds_masks_the_recorded_demos_before_anything_reads_them():
+    de = build(StudyConfig(study="data-efficiency", augment="robust_bg"))
+    kinds = [s.kind for s in de.steps]
+    assert kinds[:2] == ["demos", "masks"] and kinds.count("masks") == 1
+    demos, masks = de.steps[:2]
+    assert masks.args["demos"] == f"@/{demos.dir}/alphabet_soup_demo.hdf5" and masks.cost_s > 0
+    assert {s.args["augment"] for s in de.steps if s.kind == "train"} == {"robust_bg"}
+    radius = build(StudyConfig(study="radius", augment="robust_bg", demos="d.hdf5"))
+    assert "masks" not in [s.kind for s in radius.steps]  # a given file is not rewritten (run() checks it)
+    with pytest.raises(ValueError, match="unknown augmentation recipe"):
+        StudyConfig(study="radius", augment="fancy")
+
+
+def test_a_given_demo_file_without_masks_is_refused_before_any_work(tmp_path):
+    import h5py
+
+    from glovla.errors import InvalidValueError
+    from glovla.studies.run import run
+
+    f = tmp_path / "d.hdf5"
+    with h5py.File(f, "w") as h:
+        h.create_group("data/demo_0/obs")
+    plan = build(StudyConfig(study="radius", augment="robust_bg", demos=str(f), pairs=("10,20",)))
+    with pytest.raises(InvalidValueError, match="glovla demos masks"):
+        run(plan, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
 
 
 def test_selections_and_bad_settings_are_refused():
@@ -106,3 +136,20 @@ def test_eq12_coverage_of_a_3d_gaussian_error():
     s = 0.02 * math.sqrt(1 + 1 / 16)
     assert predicted_coverage(0.02, margins) == pytest.approx(chi3_cdf(0.05, s) * chi3_cdf(0.10, s))
     assert predicted_coverage(0.02, {"grasp": None, "place": 0.1}) is None
+
+
+def test_a_study_train_job_trains_with_its_recipe(monkeypatch):
+    from glovla.policies.vla import train as T
+    from glovla.policies.vla.config import PRESETS
+
+    seen = {}
+
+    def fake_train(data, out, cfg, progress):
+        seen["cfg"] = cfg
+        return {"out": out, "final_loss": 0.0, "s_per_step": 0.0}
+
+    monkeypatch.setattr(T, "train", fake_train)
+    T.train_job({"data": ["x"], "out": "o", "steps": 3, "seed": 1, "augment": "robust_bg"})
+    assert seen["cfg"].augment == PRESETS["robust_bg"] and seen["cfg"].threads == 1
+    T.train_job({"data": ["x"], "out": "o", "steps": 3, "seed": 1})  # older plans: the robust recipe
+    assert seen["cfg"].augment == PRESETS["robust"]

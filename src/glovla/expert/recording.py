@@ -91,7 +91,8 @@ def _orient_frames(frames: np.ndarray, flips: tuple[bool, bool]) -> np.ndarray:
     return frames
 
 
-def _has_masks(g) -> bool:
+def has_masks(g) -> bool:
+    """Whether the demo group ``g`` (``data/demo_K`` of a demo file) carries background masks."""
     from glovla.datafile import MASK_KEYS
 
     return "obs" in g and all(k in g["obs"] for k in MASK_KEYS.values())
@@ -127,7 +128,7 @@ def add_background_masks(path: str | Path, tol: float = MASK_CHECK_TOL, progress
         names = demo_names(f)
         if not names:
             raise DemoFileError(f"{path}: no demos under 'data' (nothing to mask)")
-        todo = [n for n in names if not _has_masks(f["data"][n])]
+        todo = [n for n in names if not has_masks(f["data"][n])]
         for n in todo:
             for k in MASK_KEYS:
                 if k not in f["data"][n].get("obs", {}):

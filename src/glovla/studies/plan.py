@@ -47,8 +47,10 @@ DEMO_COUNTS = (10, 30, 50)
 
 #: Estimated cost on this project's 2-core machine, s (measured rates; README "Measured here"
 #: and the shipped checkpoints' ``elapsed_s``): one recorded expert demo at 64 px, one training
-#: step (1 thread, batch 64, two cameras), one episode per worker.
-COST_S = {"demo": 20.0, "extract_demo": 0.3, "train_step": 0.38, "episode": {GLOVLA: 4.0, FULLVLA: 6.0}}
+#: step (1 thread, batch 64, two cameras), one episode per worker; a demo's background masks
+#: (~120 steps x 2 segmentation renders, estimated from an ad hoc ~25 ms per render).
+COST_S = {"demo": 20.0, "masks_demo": 7.0, "extract_demo": 0.3, "train_step": 0.38,
+          "episode": {GLOVLA: 4.0, FULLVLA: 6.0}}
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,10 @@ class StudyConfig:
         num_demos: demos recorded (or taken from the file) for the radius study; the data-efficiency
             study takes the first 10, 30 and 50.
         train_steps: training steps per policy.
+        augment: the training recipe of every policy the study trains, a preset of
+            :data:`glovla.policies.vla.config.PRESETS`. A recipe that replaces backgrounds
+            (``robust_bg``) adds a ``masks`` step on demos the study records; a given ``demos``
+            file must carry masks already (``glovla demos masks FILE``).
         image_size: camera images of recorded demos and trained policies, pixels.
         seed: base seed of demos, training and episodes.
         axis: the axis rho_o and rho_b are swept along (x: the robot's forward axis, or y).
@@ -89,6 +95,7 @@ class StudyConfig:
     demos: str = ""
     num_demos: int = 50
     train_steps: int = 3000
+    augment: str = "robust"
     image_size: int = 64
     seed: int = 0
     axis: str = "x"
@@ -100,10 +107,12 @@ class StudyConfig:
     out: str = ""
 
     def __post_init__(self):
+        from glovla.policies.vla.config import get_preset
         from glovla.sim import get_task
 
         if self.study not in STUDIES:
             raise ValueError(f"unknown study {self.study!r}; valid: {', '.join(STUDIES)}")
+        get_preset(self.augment)  # ValueError naming the presets
         if not (self.study == "localization" and self.task == "all"):
             get_task(self.task)
         if any(not (s >= 0) for s in self.sigmas):
@@ -151,8 +160,9 @@ class StudyConfig:
 
 @dataclass(frozen=True)
 class Step:
-    """One job of a plan. ``kind``: ``demos`` | ``subset`` | ``extract`` | ``train``; ``dir`` is
-    its output, relative to the study's directory; ``args`` its arguments (JSON values)."""
+    """One job of a plan. ``kind``: ``demos`` | ``masks`` | ``subset`` | ``extract`` | ``train``;
+    ``dir`` is its output, relative to the study's directory (``masks``: the directory of the demo
+    file it adds masks to, in place); ``args`` its arguments (JSON values)."""
 
     kind: str
     dir: str
@@ -207,12 +217,19 @@ class Plan:
 
 
 def _recorded(c: StudyConfig, num: int) -> tuple[list[Step], str]:
-    """Steps that make the demo file (recorded, or the given one) and its path (``@/``: in the study)."""
+    """Steps that make the demo file (recorded, or the given one) and its path (``@/``: in the
+    study); with a recipe that needs masks, the step that adds them to recorded demos."""
+    from glovla.policies.vla.config import get_preset
+
     if c.demos:
         return [], c.demos
     d = f"demos/{c.task}-n{num}-s{c.seed}-{c.image_size}px"
-    return [Step("demos", d, {"task": c.task, "num": num, "image_size": c.image_size, "seed": c.seed},
-                 cost_s=COST_S["demo"] * num)], f"@/{d}/{c.task}_demo.hdf5"
+    path = f"@/{d}/{c.task}_demo.hdf5"
+    steps = [Step("demos", d, {"task": c.task, "num": num, "image_size": c.image_size, "seed": c.seed},
+                  cost_s=COST_S["demo"] * num)]
+    if get_preset(c.augment).needs_masks:
+        steps.append(Step("masks", d, {"demos": path}, cost_s=COST_S["masks_demo"] * num))
+    return steps, path
 
 
 def _extract(src: str, d: str, r_o: float, r_b: float, num: int) -> Step:
@@ -220,7 +237,7 @@ def _extract(src: str, d: str, r_o: float, r_b: float, num: int) -> Step:
 
 
 def _train(c: StudyConfig, d: str, data: str) -> Step:
-    return Step("train", d, {"data": data, "steps": c.train_steps, "seed": c.seed},
+    return Step("train", d, {"data": data, "steps": c.train_steps, "seed": c.seed, "augment": c.augment},
                 cost_s=COST_S["train_step"] * c.train_steps)
 
 

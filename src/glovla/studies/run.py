@@ -31,6 +31,9 @@ def _done(step: Step, out: Path) -> bool:
 
         f = d / f"{step.args['task']}_demo.hdf5"
         return f.is_file() and info(f)["demos"] >= step.args["num"]
+    if step.kind == "masks":
+        f = Path(resolve(step.args["demos"], out))
+        return f.is_file() and _all_masked(f)
     if step.kind == "subset":
         return any(d.glob("*_demo.hdf5"))  # written atomically: there means complete
     if step.kind == "extract":
@@ -51,6 +54,15 @@ def _done(step: Step, out: Path) -> bool:
     raise ValueError(f"unknown step kind {step.kind!r}")
 
 
+def _all_masked(path: Path) -> bool:
+    """Whether every demo of the file at ``path`` carries background masks."""
+    from glovla.datafile import demo_names, open_demos
+    from glovla.expert.recording import has_masks
+
+    with open_demos(path) as h:
+        return all(has_masks(h["data"][n]) for n in demo_names(h))
+
+
 def _say(msg: str, progress: bool) -> None:
     if progress:
         print(msg, file=sys.stderr, flush=True)
@@ -64,6 +76,10 @@ def _run_step(step: Step, out: Path, workers: int, progress: bool) -> None:
 
         generate_demos(a["task"], a["num"], d, image_size=a["image_size"], seed=a["seed"], workers=workers,
                        progress=progress)
+    elif step.kind == "masks":
+        from glovla.expert.recording import add_background_masks
+
+        add_background_masks(resolve(a["demos"], out), progress=progress)
     elif step.kind == "subset":
         from glovla.datafile import open_demos, subset_demos, task_of_file
 
@@ -87,7 +103,8 @@ def _train_all(todo: list[Step], out: Path, workers: int, progress: bool) -> Non
     from glovla.policies.vla.train import train_job
 
     jobs = [{"role": s.dir, "data": [resolve(s.args["data"], out)], "out": str(out / s.dir),
-             "steps": s.args["steps"], "seed": s.args["seed"]} for s in todo]
+             "steps": s.args["steps"], "seed": s.args["seed"], "augment": s.args.get("augment", "robust")}
+            for s in todo]
     for r in run_jobs(train_job, jobs, workers=min(2, workers)):
         _say(f"  trained {r['role']}: final loss {r['final_loss']:.4f} ({r['s_per_step']:.2f} s/step)", progress)
 
@@ -121,8 +138,15 @@ def cells_by_id(plan: Plan, out: Path) -> dict[tuple[str, str], Cell]:
 def run(plan: Plan, out, workers: int = 1, backend: str = "local", address: str | None = None,
         progress: bool = True) -> list[dict]:
     """Run (or resume) ``plan`` into ``out``; returns the evaluation records of its cells."""
+    from glovla.errors import InvalidValueError
     from glovla.evaluation.protocol import evaluate
+    from glovla.policies.vla.config import get_preset
 
+    c = plan.config
+    if c.demos and get_preset(c.augment).needs_masks and any(s.kind == "train" for s in plan.steps) \
+            and not _all_masked(Path(c.demos)):
+        raise InvalidValueError(f"--augment {c.augment} replaces backgrounds, and {c.demos} has demos without "
+                                f"background masks: run 'glovla demos masks {c.demos}' first")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "study.json", plan.to_dict())

@@ -255,10 +255,12 @@ def _train_into(out: Path, ep, extraction, data_paths, cfg: TrainConfig, progres
 
 
 def train_job(job: dict) -> dict:
-    """Worker entry point: train one policy with the ``robust`` recipe on 1 torch thread (so two
-    share 2 cores). ``job``: ``data`` (paths), ``out``, ``steps``, ``seed`` and optionally
-    ``ckpt_every`` (default 500), ``role`` (echoed back)."""
-    cfg = TrainConfig(steps=job["steps"], seed=job["seed"], threads=1,
+    """Worker entry point: train one policy on 1 torch thread (so two share 2 cores). ``job``:
+    ``data`` (paths), ``out``, ``steps``, ``seed`` and optionally ``augment`` (a recipe preset's
+    name, default ``robust``), ``ckpt_every`` (default 500), ``role`` (echoed back)."""
+    from glovla.policies.vla.config import get_preset
+
+    cfg = TrainConfig(steps=job["steps"], seed=job["seed"], threads=1, augment=get_preset(job.get("augment", "robust")),
                       ckpt_every=min(job["steps"], job.get("ckpt_every", 500)))
     s = train(job["data"], job["out"], cfg, progress=False)
     return {"role": job.get("role"), "out": s["out"], "final_loss": s["final_loss"], "s_per_step": s["s_per_step"]}
