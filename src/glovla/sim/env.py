@@ -85,7 +85,7 @@ class SimConfig:
             controller's update, which runs ``mj_forward`` again on the same state (the controller
             sets ``ctrl`` only after reading), so the second call recomputes the same values; off
             by default, it is skipped (:class:`_ForwardOnce`; states bit-identical,
-            ``tests/sim/test_env.py``; ``benchmarks/forward_once.py``).
+            ``tests/sim/test_env.py``; ``benchmarks/control_step.py``).
         lean_control: run the arm control of the 24 physics substeps between two policy steps
             without robosuite's Python bookkeeping, and (with robosuite's observables and the
             duplicate forward off) those substeps as MuJoCo's split step, ``mj_step1`` /
