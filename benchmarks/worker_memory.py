@@ -1,6 +1,7 @@
 """Resident memory of one simulator process across scene builds (what an evaluation worker holds).
 
     python benchmarks/worker_memory.py [--scenes N] [--image-size 64] [--render-profile faithful]
+                                       [--asset-cache-mb MIB]
 
 Imports torch first (an evaluation worker holds a policy: ~190 MiB), then builds a sequence of
 (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of several tasks, then
@@ -36,7 +37,11 @@ def main() -> None:
     ap.add_argument("--image-size", type=int, default=64)
     ap.add_argument("--render-profile", default="faithful",
                     help="reference = textures as LIBERO ships them; the others cap them (glovla.sim.textures)")
+    ap.add_argument("--asset-cache-mb", type=int, default=None,
+                    help="MuJoCo's asset cache capacity (SimConfig.asset_cache_mb; default: MuJoCo's 500 MiB)")
     args = ap.parse_args()
+
+    import time
 
     import torch  # noqa: F401 - resident like a worker's policy
 
@@ -45,12 +50,18 @@ def main() -> None:
     from glovla.sim import SimConfig
 
     print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}")
-    sim = simulator(SimConfig(image_size=args.image_size, render_profile=args.render_profile))
+    sim = simulator(SimConfig(image_size=args.image_size, render_profile=args.render_profile,
+                              asset_cache_mb=args.asset_cache_mb))
     alive = []
     peak = 0.0
+    import mujoco
+
+    builds = []
     for task, scene in PAIRS[:args.scenes]:
+        t0 = time.perf_counter()
         sim.reset(task, 0, scene=scene)
         sim.observe(pixels=True)
+        builds.append(time.perf_counter() - t0)
         if len(alive) == 0:
             _model_sizes(sim)
         alive.append(weakref.ref(sim.raw_env.env.sim))
@@ -58,8 +69,10 @@ def main() -> None:
         rss = rss_mb()
         peak = max(peak, rss)
         print(f"  {task:<14} {scene or 'clean':<15} {rss:7.0f} MiB   simulators alive: "
-              f"{sum(r() is not None for r in alive)}")
-    print(f"peak {peak:.0f} MiB")
+              f"{sum(r() is not None for r in alive)}   build {builds[-1]:.1f} s   MuJoCo asset cache "
+              f"{mujoco.mj_getCacheSize(mujoco.mj_getCache()) / 2**20:.0f} MiB")
+    later = builds[1:] or builds
+    print(f"peak {peak:.0f} MiB; builds: first {builds[0]:.1f} s, later {sum(later) / len(later):.2f} s on average")
     sim.close()
 
 

@@ -131,16 +131,18 @@ def simulator(config: SimConfig | None = None) -> LiberoSim:
     return LiberoSim(config, scenes=resolve)
 
 
-def worker_simulator(image_size: int = SIM_IMAGE_SIZE, render_profile: str | None = None) -> LiberoSim:
-    """This process's simulator (one per worker process, rebuilt only for another image size or
-    rendering profile; ``None``: the default profile).
+def worker_simulator(image_size: int = SIM_IMAGE_SIZE, render_profile: str | None = None,
+                     asset_cache_mb: int | None = None) -> LiberoSim:
+    """This process's simulator (one per worker process, rebuilt only for another image size,
+    rendering profile or asset cache; ``None``: the default profile, MuJoCo's default cache).
 
     Every job kind (evaluation, expert rollouts, feasibility, previews) shares it, so a worker
     holds one MuJoCo model and one renderer at a time.
     """
     from glovla.parallel import worker_state
 
-    config = SimConfig(image_size=int(image_size), render_profile=render_profile or DEFAULT_PROFILE)
+    config = SimConfig(image_size=int(image_size), render_profile=render_profile or DEFAULT_PROFILE,
+                       asset_cache_mb=asset_cache_mb)
     st = worker_state()
     sim = st.get("sim")
     if sim is None or sim.config != config:

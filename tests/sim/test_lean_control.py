@@ -1,4 +1,4 @@
-"""glovla.sim.lean_control's guard on literal stand-ins (no simulator is built)."""
+"""glovla.sim.lean_control's guard on literal stand-ins; the asset cache setting of SimConfig."""
 
 from types import SimpleNamespace
 
@@ -43,3 +43,30 @@ def test_anything_else_keeps_robosuites_path_with_a_reason(env, words):
     assert reason is not None and words in reason
     with pytest.raises(ValueError, match=words):
         LeanArmControl.install(inner)
+
+
+def test_the_asset_cache_setting_is_checked():
+    from glovla.sim import SimConfig
+
+    assert SimConfig().asset_cache_mb is None  # MuJoCo's own default
+    assert SimConfig(asset_cache_mb=0).asset_cache_mb == 0
+    for bad in (-1, 1 << 21):
+        with pytest.raises(ValueError, match="asset_cache_mb"):
+            SimConfig(asset_cache_mb=bad)
+
+
+@pytest.mark.sim
+def test_a_build_sets_mujocos_asset_cache_capacity_and_an_empty_cache_stays_empty():
+    import mujoco
+
+    from glovla.scenes import simulator
+    from glovla.sim import SimConfig
+
+    cache = mujoco.mj_getCache()
+    before = mujoco.mj_getCacheCapacity(cache)
+    try:
+        with simulator(SimConfig(image_size=64, asset_cache_mb=0)) as sim:
+            sim.reset("butter", 0)
+            assert mujoco.mj_getCacheCapacity(cache) == 0 and mujoco.mj_getCacheSize(cache) == 0
+    finally:  # the cache is process-wide: leave it as the other tests found it
+        mujoco.mj_setCacheCapacity(cache, before)

@@ -115,6 +115,9 @@ def cmd_eval(args) -> int:
                          scenes=g_scenes, transport=transport, first_run=args.first_run,
                          corruption=args.corruption, render_profile=profile, target=args.target,
                          localizer=args.localizer)
+    if args.asset_cache_mb is not None:  # the workers' memory, not the episodes: not in the records
+        for j in jobs:
+            j["asset_cache_mb"] = args.asset_cache_mb
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
                        backend=args.backend, address=args.address, video_format=args.video_format)
     summary = summarize(records)
@@ -242,6 +245,10 @@ def register(sub) -> None:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
+    ev.add_argument("--asset-cache-mb", type=int, default=None, metavar="MIB",
+                    help="capacity of MuJoCo's asset cache in each worker (default: MuJoCo's 500 MiB); 0 kept a "
+                         "worker 230-460 MiB smaller and made each later scene build ~1.3 s slower "
+                         "(benchmarks/worker_memory.py)")
     ev.add_argument("--render-profile", default=None, choices=sorted(PROFILES),
                     help="how camera frames are drawn: faithful (the default for our policies; robosuite's "
                          "pixels with less work), upstream (the default for openpi / GR00T / LeRobot policies: "

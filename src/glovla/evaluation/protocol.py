@@ -189,7 +189,7 @@ def eval_job(job: dict) -> dict:
     from glovla.scenes import worker_simulator
 
     st = worker_state()
-    sim = worker_simulator(job["image_size"], job["render_profile"])
+    sim = worker_simulator(job["image_size"], job["render_profile"], job.get("asset_cache_mb"))
     try:
         policies = make_policies(job["method"], job["policy"], sim, seed=job["seed"],
                                  cache=st.setdefault("eval_policies", {}))

@@ -94,6 +94,11 @@ class SimConfig:
             bit-identical, ``tests/sim/test_env.py``; ``benchmarks/control_step.py``).
             Environments it does not apply to keep robosuite's path
             (:attr:`LiberoSim.lean_control_off`).
+        asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
+            between model compiles; process-wide, set at each build), MiB; ``None`` leaves
+            MuJoCo's default (500 MiB). It trades memory for build time: over 11 builds of
+            clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``) 500 MiB held a
+            worker at 1639-2219 MiB with 2.7 s per later build, 0 at 1408-1763 MiB with 4.1 s.
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
@@ -103,10 +108,13 @@ class SimConfig:
     robosuite_observables: bool = False
     duplicate_forward: bool = False
     lean_control: bool = True
+    asset_cache_mb: int | None = None
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
             raise ValueError(f"image_size must be in [16, 1024] pixels, got {self.image_size}")
+        if self.asset_cache_mb is not None and not (0 <= self.asset_cache_mb <= 1 << 20):
+            raise ValueError(f"asset_cache_mb must be None or in [0, 1048576] MiB, got {self.asset_cache_mb}")
         render_profile(self.render_profile)  # ValueError naming the choices
 
 
@@ -304,6 +312,10 @@ class LiberoSim:
             # their resting poses (which bind() records) are the same in every build.
             np.random.seed(zlib.crc32(scene.bddl_name.encode()))
         size = int(self.config.image_size)
+        if self.config.asset_cache_mb is not None:
+            import mujoco
+
+            mujoco.mj_setCacheCapacity(mujoco.mj_getCache(), int(self.config.asset_cache_mb) << 20)
         cap = render_profile(self.config.render_profile).max_texture_px
         with texture_cap(cap, default_cache_dir()):  # the profile's texture size (glovla.sim.textures)
             self._env = OffScreenRenderEnv(
