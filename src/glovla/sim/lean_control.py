@@ -12,18 +12,26 @@ from the model on every access. In ``benchmarks/step_profile.py`` MuJoCo's own `
 ``mj_forward`` are under a third of a control step.
 
 :class:`LeanArmControl` replaces only those 24 substeps' control. It reads the controller's goal,
-gains and initial joints where robosuite keeps them, looks the ids up once, computes each
-Jacobian once, and performs robosuite's arithmetic with the same numpy and MuJoCo calls on the
-same arrays in the same order - the operational-space law of robosuite 1.4's ``OSC`` controller
-(``osc.py``, ``run_controller``; ``control_utils.opspace_matrices`` and ``nullspace_torques``
-are called as they are), torque clipping, the Panda gripper's action - so the torques, and every
-state after them, are bit-identical (``tests/sim/test_env.py``; ``benchmarks/lean_control.py``
-measures the gain). The policy step itself still runs through robosuite, so goals, interpolation
-of the goal (none in LIBERO) and the robot's buffers stay robosuite's.
+gains and initial joints where robosuite keeps them, looks the ids up once, computes both
+Jacobians in one ``mj_jacSite`` call, and performs robosuite's arithmetic with the same numpy and
+MuJoCo calls, in the same order, on arrays of the same memory layout - the operational-space law
+of robosuite 1.4's ``OSC`` controller (``osc.py``, ``run_controller``; the jitted
+``control_utils.opspace_matrices`` and ``nullspace_torques`` are called as they are, and they
+round differently for C- and Fortran-ordered inputs, so the layouts matter), torque clipping, the
+Panda gripper's action. The policy step itself still runs through robosuite, so goals and the
+robot's buffers stay robosuite's.
+
+It also runs those substeps as MuJoCo's split step (:meth:`LeanArmControl.install`, ``split``):
+``mj_step1`` / control / ``mj_step2`` instead of robosuite's ``mj_forward`` / control /
+``mj_step``, which computes the forward dynamics twice per substep.
+
+The torques, and every state after them, are bit-identical to robosuite's
+(``tests/sim/test_env.py``); ``benchmarks/control_step.py`` measures the gain (2.0-2.3x per
+control step against robosuite's, on a clean and a hard LIBERO-Challenge scene).
 
 :func:`unsupported` says why an environment cannot take it (another controller, an interpolator,
-variable impedance, several robots, a gripper other than one actuated degree of freedom); then
-robosuite's path is kept.
+variable impedance, several robots, a gripper other than the Panda's); then robosuite's path is
+kept.
 """
 
 from __future__ import annotations
