@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,18 +151,61 @@ class ContactCounter:
         return {"steps": int(self.steps), "objects": sorted(self.objects), "steps_by_mode": dict(self.by_mode)}
 
 
-def with_geometry(obs: dict, sim: LiberoSim, target_name: str, basket_name: str) -> dict:
-    """``obs`` plus the collision boxes the clearance planner and handoffs read (:data:`K.OBSTACLES`,
-    :data:`K.OBJECT_BOUNDS`, :data:`K.BASKET_BOUNDS`; privileged geometry, as a robot's depth map
-    would give it)."""
+GEOMETRY_KEYS = (K.OBSTACLES, K.OBJECT_BOUNDS, K.BASKET_BOUNDS)
+
+
+def geometry(sim: LiberoSim, target_name: str, basket_name: str) -> dict:
+    """The collision boxes the clearance planner and handoffs read, now (:data:`K.OBSTACLES`
+    (N, 2, 3), :data:`K.OBJECT_BOUNDS` and :data:`K.BASKET_BOUNDS` (2, 3): lower and upper
+    corners, m; privileged geometry, as a robot's depth map would give it)."""
     data = sim.raw_env.env.sim.data
     boxes = sim.body_boxes()
-    out = dict(obs)
-    out[K.OBSTACLES] = np.array([np.stack(b.bounds(data)) for n, b in boxes.items()
-                                 if n not in (target_name, basket_name)]).reshape(-1, 2, 3)
-    out[K.OBJECT_BOUNDS] = np.stack(boxes[target_name].bounds(data))
-    out[K.BASKET_BOUNDS] = np.stack(boxes[basket_name].bounds(data))
-    return out
+    return {K.OBSTACLES: np.array([np.stack(b.bounds(data)) for n, b in boxes.items()
+                                   if n not in (target_name, basket_name)]).reshape(-1, 2, 3),
+            K.OBJECT_BOUNDS: np.stack(boxes[target_name].bounds(data)),
+            K.BASKET_BOUNDS: np.stack(boxes[basket_name].bounds(data))}
+
+
+class WithGeometry(Mapping):
+    """An observation plus :func:`geometry`'s boxes, computed on the first read of one of them.
+
+    The switching policy reads the boxes only on a mode entry or a replan, yet they cost 0.3-0.8 ms
+    per step to compute (4-7 % of a physics step, ad hoc); computed lazily, a step that does not
+    read them does not pay. A read after the simulator has stepped would see a later state than
+    the observation's, so it is refused (``RuntimeError``); everything else reads as the dict.
+    """
+
+    def __init__(self, obs: Mapping, sim: LiberoSim, target_name: str, basket_name: str):
+        self._obs, self._sim, self._names = obs, sim, (target_name, basket_name)
+        self._t = sim.t
+        self._geometry: dict | None = None
+
+    def _boxes(self) -> dict:
+        if self._geometry is None:
+            if self._sim.t != self._t:
+                raise RuntimeError(f"the scene's boxes of the observation at step {self._t} were read at step "
+                                   f"{self._sim.t}, after the simulator stepped")
+            self._geometry = geometry(self._sim, *self._names)
+        return self._geometry
+
+    def __getitem__(self, key):
+        return self._boxes()[key] if key in GEOMETRY_KEYS else self._obs[key]
+
+    def __contains__(self, key) -> bool:
+        return key in GEOMETRY_KEYS or key in self._obs
+
+    def __iter__(self):
+        yield from (k for k in self._obs if k not in GEOMETRY_KEYS)
+        yield from GEOMETRY_KEYS
+
+    def __len__(self) -> int:
+        return len([k for k in self._obs if k not in GEOMETRY_KEYS]) + len(GEOMETRY_KEYS)
+
+
+def with_geometry(obs: Mapping, sim: LiberoSim, target_name: str, basket_name: str) -> WithGeometry:
+    """``obs`` plus the collision boxes the clearance planner and handoffs read (see
+    :class:`WithGeometry`: computed when first read, in the step of the observation)."""
+    return WithGeometry(obs, sim, target_name, basket_name)
 
 
 def run_episode(sim: LiberoSim, task, init_index: int, policies: dict[str, Policy],
