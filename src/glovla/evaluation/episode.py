@@ -169,8 +169,9 @@ def geometry(sim: LiberoSim, target_name: str, basket_name: str) -> dict:
 class WithGeometry(Mapping):
     """An observation plus :func:`geometry`'s boxes, computed on the first read of one of them.
 
-    The switching policy reads the boxes only on a mode entry or a replan, yet they cost 0.3-0.8 ms
-    per step to compute (4-7 % of a physics step, ad hoc); computed lazily, a step that does not
+    The switching policy reads the boxes only on a mode entry or a replan, yet they cost 0.5-0.8 ms
+    per step to compute (4-7 % of a physics step,
+    ``docs/results/rendering/lean_control/geometry_cost.py``); computed lazily, a step that does not
     read them does not pay. A read after the simulator has stepped would see a later state than
     the observation's, so it is refused (``RuntimeError``); everything else reads as the dict.
     """

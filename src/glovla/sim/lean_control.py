@@ -134,7 +134,9 @@ class LeanArmControl:
         reason = unsupported(inner)
         if reason is not None:
             raise ValueError(f"lean control does not apply: {reason}")
-        if split and inner.sim.model._model.opt.integrator != cls._euler():
+        import mujoco
+
+        if split and inner.sim.model._model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER:
             split = False  # mj_step1 / mj_step2 cover the Euler and implicit integrators only; keep it simple
         lean = cls(inner)
         robosuite_pre_action = inner._pre_action
@@ -150,12 +152,6 @@ class LeanArmControl:
         if split:
             lean._install_split()
         return lean
-
-    @staticmethod
-    def _euler() -> int:
-        import mujoco
-
-        return int(mujoco.mjtIntegrator.mjINT_EULER)
 
     def _install_split(self) -> None:
         inner, sim, mujoco = self._inner, self._inner.sim, self._mujoco
@@ -232,7 +228,6 @@ class LeanArmControl:
         mass_matrix = np.ndarray(shape=(nv, nv), dtype=np.float64, order="C")
         mujoco.mj_fullM(self._m, d, mass_matrix)
         c.mass_matrix = mass_matrix[cols, :][:, cols]
-        c.new_update = False
 
         # OperationalSpaceController.run_controller, fixed impedance, no interpolator
         ori_error = self._ori_error(np.array(c.goal_ori), c.ee_ori_mat)

@@ -48,7 +48,7 @@ DEMO_COUNTS = (10, 30, 50)
 #: Estimated cost on this project's 2-core machine, s (measured rates; README "Measured here"
 #: and the shipped checkpoints' ``elapsed_s``): one recorded expert demo at 64 px, one training
 #: step (1 thread, batch 64, two cameras), one episode per worker; a demo's background masks
-#: (~120 steps x 2 segmentation renders, estimated from an ad hoc ~25 ms per render).
+#: (the robust_bg variant's masks stage, 2026-12-18: 500 demos in ~25 min on 2 workers, ~6 s each).
 COST_S = {"demo": 20.0, "masks_demo": 7.0, "extract_demo": 0.3, "train_step": 0.38,
           "episode": {GLOVLA: 4.0, FULLVLA: 6.0}}
 
