@@ -1,7 +1,7 @@
 """Resident memory of one simulator process across scene builds (what an evaluation worker holds).
 
     python benchmarks/worker_memory.py [--scenes N] [--image-size 64] [--render-profile faithful]
-                                       [--asset-cache-mb MIB]
+                                       [--asset-cache-mb MIB] [--keep-texture-pixels]
 
 Imports torch first (an evaluation worker holds a policy: ~190 MiB), then builds a sequence of
 (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of several tasks, then
@@ -39,6 +39,8 @@ def main() -> None:
                     help="reference = textures as LIBERO ships them; the others cap them (glovla.sim.textures)")
     ap.add_argument("--asset-cache-mb", type=int, default=None,
                     help="MuJoCo's asset cache capacity (SimConfig.asset_cache_mb; default: MuJoCo's 500 MiB)")
+    ap.add_argument("--keep-texture-pixels", action="store_true",
+                    help="keep the model's copy of its texture pixels (SimConfig.release_texture_pixels=False)")
     args = ap.parse_args()
 
     import time
@@ -49,9 +51,12 @@ def main() -> None:
     from glovla.scenes import simulator
     from glovla.sim import SimConfig
 
-    print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}")
+    print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}; "
+          f"asset cache {'default' if args.asset_cache_mb is None else args.asset_cache_mb} MiB; texture pixels "
+          f"{'kept' if args.keep_texture_pixels else 'released once uploaded'}")
     sim = simulator(SimConfig(image_size=args.image_size, render_profile=args.render_profile,
-                              asset_cache_mb=args.asset_cache_mb))
+                              asset_cache_mb=args.asset_cache_mb,
+                              release_texture_pixels=not args.keep_texture_pixels))
     alive = []
     peak = 0.0
     import mujoco
@@ -70,7 +75,8 @@ def main() -> None:
         peak = max(peak, rss)
         print(f"  {task:<14} {scene or 'clean':<15} {rss:7.0f} MiB   simulators alive: "
               f"{sum(r() is not None for r in alive)}   build {builds[-1]:.1f} s   MuJoCo asset cache "
-              f"{mujoco.mj_getCacheSize(mujoco.mj_getCache()) / 2**20:.0f} MiB")
+              f"{mujoco.mj_getCacheSize(mujoco.mj_getCache()) / 2**20:.0f} MiB   texture pixels released "
+              f"{sim.renderer.released_bytes / 2**20:.0f} MiB")
     later = builds[1:] or builds
     print(f"peak {peak:.0f} MiB; builds: first {builds[0]:.1f} s, later {sum(later) / len(later):.2f} s on average")
     sim.close()

@@ -112,6 +112,7 @@ def test_background_variant_retextures_the_floor_from_libero_files(sim, plus_dat
 
     name = B + "_table_2"
     sim.reset(TASK, 0, scene=name, warmup=False)
+    sim.renderer.restore_texture_pixels()  # the model's copy was given back: read what GL draws
     raw = sim.raw_env.env.sim.model._model
     tid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_TEXTURE, FLOOR_TEXTURE_NAME)
     w, h, adr = int(raw.tex_width[tid]), int(raw.tex_height[tid]), int(raw.tex_adr[tid])
@@ -120,6 +121,7 @@ def test_background_variant_retextures_the_floor_from_libero_files(sim, plus_dat
     np.testing.assert_array_equal(raw.tex_data[adr:adr + w * h * 3], want.reshape(-1))
     px = sim.observe(pixels=True)
     sim.reset(TASK, 0, warmup=False)  # a fresh build: the clean floor again
+    sim.renderer.restore_texture_pixels()
     raw = sim.raw_env.env.sim.model._model
     assert not np.array_equal(raw.tex_data[adr:adr + w * h * 3], want.reshape(-1))
     assert np.abs(px[K.IMAGE].astype(int) - sim.observe(pixels=True)[K.IMAGE]).mean() > 3

@@ -241,3 +241,38 @@ def test_the_lod_profile_draws_coarse_meshes_and_leaves_the_physics_model_alone(
         d = np.abs(img[key].astype(int) - before[key].astype(int)).max(axis=-1)
         # silhouettes move by up to a cell (4 mm): ~5 % of the pixels by more than 8 levels at 64 px
         assert 0.0 < (d > 8).mean() < 0.12 and d.mean() < 4.0, key
+
+
+@pytest.mark.sim
+def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_context(sim):
+    """The model's 2D texture pixels are given back once uploaded (the default); frames equal a
+    build that keeps them, a frame larger than the offscreen buffer (robosuite makes a new
+    context, which uploads tex_data) too, and restoring reads the exact bytes back."""
+    from glovla.scenes import simulator
+    from glovla.sim.textures import TEXTURE_2D
+
+    with simulator(SimConfig(image_size=64, release_texture_pixels=False)) as keep:
+        for s in (sim, keep):
+            s.reset("butter", 1, scene="hard-03")
+        m, kept = sim.raw_env.env.sim.model._model, keep.raw_env.env.sim.model._model
+        r = sim.renderer
+        assert r.released and r.released_bytes > 100 * 2**20  # hard-03: 137 MiB
+        assert keep.renderer.released == ()
+        assert all(m.tex_type[t] == TEXTURE_2D for t in r.released)
+        t = max(r.released, key=lambda i: m.tex_width[i] * m.tex_height[i])
+        adr, size = int(m.tex_adr[t]), int(m.tex_width[t] * m.tex_height[t] * m.tex_nchannel[t])
+        mid = slice(adr + size // 4, adr + size // 2)
+        assert not m.tex_data[mid].any() and kept.tex_data[mid].any()  # really given back
+        for a in _moves(6):
+            for s in (sim, keep):
+                s.step(a)
+        for cam in (sim.config.agentview_camera, sim.config.wrist_camera):
+            np.testing.assert_array_equal(sim.render(cam), keep.render(cam), err_msg=cam)
+        big = r.ctx.con.offWidth + 16  # a new MjrContext: the pixels are read back first
+        np.testing.assert_array_equal(sim.render(sim.config.agentview_camera, big),
+                                      keep.render(keep.config.agentview_camera, big))
+        assert r.ctx.con.offWidth == big and r.released  # released again in the new context
+        np.testing.assert_array_equal(sim.observe(pixels=True)["image"], keep.observe(pixels=True)["image"])
+        r.restore_texture_pixels()
+        assert r.released == ()
+        np.testing.assert_array_equal(m.tex_data, kept.tex_data)  # byte for byte as built

@@ -1,10 +1,20 @@
 """The texture cap: the shrink on literal images, the XML rewrite, and frames of a capped build."""
 
+import mmap
+import sys
+
 import numpy as np
 import pytest
 from PIL import Image
 
-from glovla.sim.textures import box_downscale, cap_textures_in_xml, linear_to_srgb, shrink_factor, srgb_to_linear
+from glovla.sim.textures import (
+    box_downscale,
+    cap_textures_in_xml,
+    linear_to_srgb,
+    release_pages,
+    shrink_factor,
+    srgb_to_linear,
+)
 
 
 @pytest.mark.parametrize("w, h, cap, f", [
@@ -43,6 +53,25 @@ def test_the_xml_rewrite_shrinks_2d_png_textures_only_and_caches_the_copy(tmp_pa
     assert 'builtin="flat" width="512"' in out
     assert cap_textures_in_xml(xml, 4, tmp_path / "cache") == out  # the cached copy is reused
     assert cap_textures_in_xml(xml, 8, tmp_path / "cache") == xml  # within the cap: unchanged
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="madvise(MADV_DONTNEED) is Linux's")
+def test_release_pages_zeroes_the_whole_pages_inside_a_view_and_keeps_its_partial_ends():
+    page = mmap.PAGESIZE
+    buf = np.full(64 * page, 7, dtype=np.uint8)  # large enough to be its own anonymous mapping
+    start = buf.ctypes.data
+    lo = 1000 + (-(start + 1000)) % page  # first page boundary inside the view (offset into buf)
+    view = buf[1000:1000 + 5 * page + 123]
+    n = release_pages(view)
+    hi = (start + 1000 + view.nbytes) // page * page - start
+    assert n == hi - lo and n >= 4 * page
+    assert (buf[lo:hi] == 0).all()  # released pages read as zeros
+    assert (buf[:lo] == 7).all() and (buf[hi:] == 7).all()  # nothing outside them touched
+    buf[lo:hi] = 9  # and take writes again
+    assert (buf[lo:hi] == 9).all()
+    assert release_pages(buf[1:page - 1]) == 0  # no whole page inside
+    with pytest.raises(ValueError):
+        release_pages(buf.reshape(64, page)[:, :10])
 
 
 @pytest.mark.sim

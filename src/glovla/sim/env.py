@@ -94,6 +94,11 @@ class SimConfig:
             bit-identical, ``tests/sim/test_env.py``; ``benchmarks/control_step.py``).
             Environments it does not apply to keep robosuite's path
             (:attr:`LiberoSim.lean_control_off`).
+        release_texture_pixels: once the model's textures are in its GL context, hand the model's
+            own copy of its 2D textures' pixels back to the OS
+            (:meth:`glovla.sim.render.FrameRenderer.release_texture_pixels`: read back from the
+            context whenever a new one needs them; frames unchanged): 104-153 MiB less per
+            worker on this suite's scenes.
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
             between model compiles; process-wide, set at each build), MiB; ``None`` leaves
             MuJoCo's default (500 MiB). It trades memory for build time: over 11 builds of
@@ -108,6 +113,7 @@ class SimConfig:
     robosuite_observables: bool = False
     duplicate_forward: bool = False
     lean_control: bool = True
+    release_texture_pixels: bool = True
     asset_cache_mb: int | None = None
 
     def __post_init__(self):
@@ -361,6 +367,8 @@ class LiberoSim:
         self._episode_states = self._init_states if own is None else np.asarray(own(self._init_states))
         self._scene = scene
         self._task = task
+        if self.config.release_texture_pixels:  # after bind: a scene may copy textures it changes
+            self._renderer.release_texture_pixels()
         _trim_heap()  # the compile's and the old model's freed pages back to the OS
 
     def init_states(self, task) -> np.ndarray:

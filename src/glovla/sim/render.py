@@ -180,6 +180,8 @@ class FrameRenderer:
         self.culled_geoms = 0  # geoms culling dropped, summed over frames
         self.ctx = None
         self.lod = None  # what the profile's coarse meshes replaced (glovla.sim.meshes), if any
+        self.released: tuple[int, ...] = ()  # 2D textures whose model pixels are given back
+        self.released_bytes = 0  # bytes of tex_data handed back to the OS by the last release
         self._attach()
         if self.profile.linear_textures:
             self._linear_textures()
@@ -193,6 +195,11 @@ class FrameRenderer:
         ctx = self.sim._render_context_offscreen
         if ctx is None:
             raise RuntimeError("this MjSim has no offscreen render context")
+        if self.released and ctx is not self.ctx:
+            raise RuntimeError(
+                "robosuite made a new render context after this model's texture pixels were released "
+                "(FrameRenderer.release_texture_pixels); it would upload zeros. Build a new simulator, "
+                "or build with SimConfig(release_texture_pixels=False).")
         if not self.profile.msaa and self.model.vis.quality.offsamples != 0:
             self.model.vis.quality.offsamples = 0
             ctx.con.free()
@@ -258,6 +265,72 @@ class FrameRenderer:
         self.ctx.gl_ctx.make_current()
         for t in texture_ids:
             self._mj.mjr_uploadTexture(self.model, self.ctx.con, int(t))
+
+    def release_texture_pixels(self) -> int:
+        """Hand the model's copy of its 2D textures' pixels back to the OS; returns the bytes.
+
+        ``mjr_makeContext`` has uploaded every texture into the GL context, and drawing reads only
+        that copy: ``model.tex_data`` is read again only when a new ``MjrContext`` uploads it,
+        which robosuite's ``update_offscreen_size`` makes when a frame outgrows the offscreen
+        buffer. This renderer wraps that method: the pixels are read back from the current context
+        first (level 0, byte for byte as uploaded) and released again after. On this suite's
+        scenes the release is 104 MiB (a clean scene) to 153 MiB (hard-03) of a worker's memory.
+
+        Until :meth:`restore_texture_pixels`, a released texture's bytes in ``tex_data`` read as
+        zeros (but for the partial pages at its ends): code that changes a texture writes it
+        whole before uploading it (:meth:`upload_textures`), as :mod:`glovla.randomization` and
+        the LIBERO-Plus scenes do. Cube and skybox textures are kept.
+        """
+        import weakref
+
+        from glovla.sim.textures import TEXTURE_2D, release_pages
+
+        m, con = self.model, self.ctx.con
+        ids = tuple(t for t in range(min(m.ntex, con.ntexture))
+                    if m.tex_type[t] == TEXTURE_2D and m.tex_nchannel[t] in (3, 4))
+        total = 0
+        for t in ids:
+            adr, size = int(m.tex_adr[t]), int(m.tex_width[t] * m.tex_height[t] * m.tex_nchannel[t])
+            total += release_pages(m.tex_data[adr:adr + size])
+        self.released, self.released_bytes = ids, total
+        ctx = self.ctx
+        if ids and "update_offscreen_size" not in vars(ctx):  # wrap robosuite's context re-creation once
+            grow_context = type(ctx).update_offscreen_size
+            owner, context = weakref.ref(self), weakref.ref(ctx)  # no reference cycles
+
+            def update_offscreen_size(width, height):
+                me, c = owner(), context()
+                if me is None or not me.released or (width == c.con.offWidth and height == c.con.offHeight):
+                    return grow_context(c, width, height)
+                me.restore_texture_pixels()  # the new MjrContext uploads tex_data
+                grow_context(c, width, height)
+                me.release_texture_pixels()
+
+            ctx.update_offscreen_size = update_offscreen_size
+        return total
+
+    def restore_texture_pixels(self) -> None:
+        """Read the released textures back from the GL context into ``model.tex_data``."""
+        if not self.released:
+            return
+        from OpenGL import GL
+
+        m, con = self.model, self.ctx.con
+        self.ctx.gl_ctx.make_current()
+        pack = GL.glGetIntegerv(GL.GL_PACK_ALIGNMENT)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        try:
+            for t in self.released:
+                w, h, c = int(m.tex_width[t]), int(m.tex_height[t]), int(m.tex_nchannel[t])
+                GL.glBindTexture(GL.GL_TEXTURE_2D, int(con.texture[t]))
+                pixels = GL.glGetTexImage(GL.GL_TEXTURE_2D, 0, GL.GL_RGB if c == 3 else GL.GL_RGBA,
+                                          GL.GL_UNSIGNED_BYTE)
+                adr = int(m.tex_adr[t])
+                m.tex_data[adr:adr + w * h * c] = np.frombuffer(pixels, dtype=np.uint8)
+        finally:
+            GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+            GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, int(pack))
+        self.released, self.released_bytes = (), 0
 
     def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""

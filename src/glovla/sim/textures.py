@@ -18,6 +18,11 @@ The cap is part of a rendering profile (:attr:`glovla.sim.render.RenderProfile.m
 ``reference`` builds the model unchanged). Only ``type="2d"`` textures read from PNG files are
 shrunk, by a power-of-two factor that divides both sides; the shrunk copies are cached on disk,
 keyed by the source file's path, size and modification time.
+
+Once a model's textures are in its GL context, the model's own copy of their pixels
+(``mjModel.tex_data``) is read by nothing in a rollout: :func:`release_pages` hands those pages
+back to the OS, and :meth:`glovla.sim.render.FrameRenderer.release_texture_pixels` reads them back
+from the GL context whenever a new context would need them.
 """
 
 from __future__ import annotations
@@ -143,3 +148,38 @@ def default_cache_dir() -> str:
     from glovla.sim.libero_setup import cache_dir
 
     return os.path.join(cache_dir(), "textures")
+
+
+# ------------------------------------------------------------------ the model's copy, once uploaded
+#: MuJoCo's ``mjtTexture`` value of a 2D texture: the only kind whose model pixels are released
+TEXTURE_2D = 0
+_MADV_DONTNEED = 4  # Linux's madvise(2) advice value
+
+
+def release_pages(arr: np.ndarray) -> int:
+    """Give the whole memory pages inside ``arr``'s bytes back to the OS; returns the bytes given.
+
+    ``arr`` must be a C-contiguous view of private anonymous memory (a NumPy or MuJoCo buffer).
+    After ``madvise(MADV_DONTNEED)`` those pages read as zeros and are resident again only once
+    written; the partial pages at either end keep their bytes. On systems without Linux's madvise
+    nothing is released and 0 is returned.
+    """
+    import ctypes
+    import mmap
+    import sys
+
+    if not arr.flags.c_contiguous:
+        raise ValueError("release_pages needs a C-contiguous array")
+    if not sys.platform.startswith("linux") or arr.nbytes == 0:
+        return 0
+    page = mmap.PAGESIZE
+    start = arr.ctypes.data
+    lo = -(-start // page) * page
+    hi = (start + arr.nbytes) // page * page
+    if hi <= lo:
+        return 0
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.madvise.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+    if libc.madvise(ctypes.c_void_p(lo), ctypes.c_size_t(hi - lo), _MADV_DONTNEED) != 0:
+        raise OSError(ctypes.get_errno(), "madvise(MADV_DONTNEED) failed")
+    return hi - lo
