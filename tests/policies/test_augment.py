@@ -105,6 +105,45 @@ def test_textures_are_in_range_and_varied():
     assert float((t[0] - t[1]).abs().mean()) > 0.02
 
 
+def _textures_all_kinds(n, size, gen):
+    """The first recipe's textures: all three kinds computed for every texture, then one picked."""
+    import math
+
+    import torch
+    from torch.nn import functional as F
+
+    from glovla.policies.vla.augment import _uniform
+
+    ys, xs = torch.meshgrid(torch.linspace(0, 1, size), torch.linspace(0, 1, size), indexing="ij")
+    cells = int(torch.randint(2, 9, (1,), generator=gen))
+    noise = F.interpolate(torch.rand(n, 3, cells, cells, generator=gen), size=(size, size), mode="bilinear",
+                          align_corners=True)
+    theta = _uniform(gen, n, 0.0, math.pi)[:, None, None]
+    freq = _uniform(gen, n, 2.0, 12.0)[:, None, None]
+    phase = _uniform(gen, n, 0.0, 2 * math.pi)[:, None, None]
+    u = xs[None] * torch.cos(theta) + ys[None] * torch.sin(theta)
+    v = -xs[None] * torch.sin(theta) + ys[None] * torch.cos(theta)
+    stripes = 0.5 + 0.5 * torch.sin(2 * math.pi * freq * u + phase)
+    checker = (torch.sign(torch.sin(2 * math.pi * freq * u + phase) * torch.sin(2 * math.pi * freq * v)) + 1) / 2
+    c0, c1 = torch.rand(n, 3, 1, 1, generator=gen), torch.rand(n, 3, 1, 1, generator=gen)
+    kind = torch.randint(0, 3, (n,), generator=gen)[:, None, None, None]
+    two_tone = torch.where(kind == 1, stripes[:, None], checker[:, None])
+    return torch.where(kind == 0, noise, c0 + (c1 - c0) * two_tone).clamp(0.0, 1.0)
+
+
+@pytest.mark.parametrize("n", [1, 5, 64])
+def test_textures_computed_per_kind_equal_the_first_recipes_bit_for_bit(n):
+    """Checkpoints trained before stay reproducible: the same draws, the same pixels."""
+    import torch
+
+    for seed in range(40):
+        for size in (16, 64):
+            a = procedural_textures(n, size, torch.Generator().manual_seed(seed))
+            b = _textures_all_kinds(n, size, torch.Generator().manual_seed(seed))
+            assert torch.equal(a, b), (seed, size)
+    assert torch.equal(procedural_textures(3, 8, _gen()), procedural_textures(3, 8, _gen()))
+
+
 def test_shift_is_the_first_recipe():
     imgs = np.arange(2 * 8 * 8 * 3, dtype=np.uint8).reshape(2, 8, 8, 3)
     rng = np.random.default_rng(0)
