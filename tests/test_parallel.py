@@ -46,6 +46,24 @@ def test_group_batches_keep_order_inside_cap_size_and_put_the_largest_first():
     assert [len(b) for b in group_batches(jobs, lambda j: j["g"])] == [5, 2, 1]
 
 
+def test_group_batches_with_costs_start_the_longest_batch_first():
+    jobs = [{"g": g, "c": c} for g, n, c in (("easy", 3, 1.0), ("hard", 2, 2.0), ("mid", 2, 1.3), ("one", 1, 9.0))
+            for _ in range(n)]
+    batches = group_batches(jobs, lambda j: j["g"], cost=lambda j: j["c"])
+    assert [b[0]["g"] for b in batches] == ["one", "hard", "easy", "mid"]  # 9 > 4 > 3 > 2.6
+    # equal costs keep the plan's order; without costs the largest batch comes first
+    assert [b[0]["g"] for b in group_batches(jobs, lambda j: j["g"], cost=lambda j: 1.0)] == \
+        ["easy", "hard", "mid", "one"]
+
+
+def test_the_evaluation_plan_costs_hard_scenes_above_medium_above_easy_and_clean():
+    from glovla.evaluation.protocol import episode_cost
+
+    costs = [episode_cost({"scene": s}) for s in ("hard-03", "medium-07", "clutter-3", "clean", None,
+                                                   "look-1", "my-scene.json")]
+    assert costs == [2.0, 1.3, 1.0, 1.0, 1.0, 1.0, 1.0]
+
+
 def test_a_dead_worker_is_an_error_not_a_hang():
     with pytest.raises(RuntimeError, match="a worker process died"):
         list(run_jobs(crash_job, [{"i": i} for i in range(3)], workers=2))

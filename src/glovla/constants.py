@@ -56,6 +56,13 @@ METHOD_LABEL = {FULLVLA: "FullVLA", GLOVLA: "GloVLA"}
 
 #: The scene id of the unperturbed task (records, CLI and the simulator spell it this way).
 CLEAN_SCENE = "clean"
+#: An episode's expected wall time by LIBERO-Challenge difficulty, relative to an easy scene, for
+#: starting an evaluation plan's (task, scene) batches longest first (``glovla.parallel.group_batches``).
+#: From the robust policies' protocol sweep, both methods, 500-621 episodes per cell
+#: (docs/results/libero_challenge/records/robust/challenge.jsonl.gz: GloVLA 8.8 / 10.2 / 16.2 s,
+#: FullVLA 11.7 / 16.3 / 25.2 s per episode on easy / medium / hard scenes); the clean scene and
+#: scenes of other suites count as easy ones.
+EPISODE_COST_BY_DIFFICULTY = {"easy": 1.0, "medium": 1.3, "hard": 2.0}
 
 # Action layout (LIBERO OSC_POSE): 3 position deltas, 3 rotation deltas, gripper (-1 open, +1 close).
 ACTION_DIM = 7

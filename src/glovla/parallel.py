@@ -83,9 +83,11 @@ def _call_batch(payload: str) -> str:
     return json.dumps([fn(job) for job in jobs])
 
 
-def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: int = 0) -> list[list[dict]]:
+def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: int = 0,
+                  cost: Callable[[dict], float] | None = None) -> list[list[dict]]:
     """Jobs with equal ``group(job)`` in one batch (first-seen order inside), batches of at most
-    ``max_batch`` jobs (0 = no limit), the largest first so that no worker idles at the end."""
+    ``max_batch`` jobs (0 = no limit), the longest first so that no worker idles at the end: a
+    batch's length is the sum of ``cost(job)`` over its jobs (``None``: 1 per job)."""
     buckets: dict = {}
     for job in jobs:
         buckets.setdefault(json.dumps(group(job), sort_keys=True), []).append(job)
@@ -93,12 +95,14 @@ def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: 
     for bucket in buckets.values():
         step = max_batch if max_batch > 0 else len(bucket)
         batches.extend(bucket[i:i + step] for i in range(0, len(bucket), step))
-    return sorted(batches, key=len, reverse=True)  # stable: equal sizes keep their order
+    if cost is None:
+        return sorted(batches, key=len, reverse=True)  # stable: equal sizes keep their order
+    return sorted(batches, key=lambda b: sum(cost(j) for j in b), reverse=True)
 
 
 def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1, backend: str = "local",
              address: str | None = None, group: Callable[[dict], object] | None = None,
-             max_batch: int = 0) -> Iterator[dict]:
+             max_batch: int = 0, cost: Callable[[dict], float] | None = None) -> Iterator[dict]:
     """Run ``fn(job) -> dict`` over JSON-serializable ``jobs``; yield results as they finish.
 
     Args:
@@ -113,6 +117,8 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
             (task, scene), so a worker builds each simulator scene once instead of every worker
             building every scene; their results come back together when the batch ends.
         max_batch: largest batch (0 = whole groups): bounds what a crash loses.
+        cost: with ``group``, a job's expected run time in any unit; batches start longest first
+            (``None``: every job costs the same).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {list(BACKENDS)}")
@@ -136,7 +142,7 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
             futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
         else:
             futures = [pool.submit(_call_batch, json.dumps([fn_path, batch]))
-                       for batch in group_batches(jobs, group, max_batch)]
+                       for batch in group_batches(jobs, group, max_batch, cost)]
         try:
             for fut in as_completed(futures):
                 if group is None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from glovla.constants import CLEAN_SCENE, GLOVLA
+from glovla.constants import CLEAN_SCENE, EPISODE_COST_BY_DIFFICULTY, GLOVLA
 from glovla.evaluation.records import EpisodeRecord, package_versions, read_record
 from glovla.evaluation.reuse import same_under_budgets
 from glovla.expert.rollout import episode_seed
@@ -232,6 +232,22 @@ def eval_job(job: dict) -> dict:
     return rec
 
 
+def episode_cost(job: dict) -> float:
+    """``job``'s expected wall time relative to an easy LIBERO-Challenge scene's
+    (:data:`~glovla.constants.EPISODE_COST_BY_DIFFICULTY`): the plan's batches start longest
+    first, so the hard scenes' do not come last and leave a worker idle. The clean scene and
+    scenes of other suites count 1."""
+    from glovla.challenge import get_scene
+
+    scene = job.get("scene")
+    if not isinstance(scene, str) or scene == CLEAN_SCENE or is_scene_file(scene):
+        return 1.0
+    try:
+        return EPISODE_COST_BY_DIFFICULTY.get(get_scene(scene).difficulty, 1.0)
+    except KeyError:  # not a LIBERO-Challenge id
+        return 1.0
+
+
 def video_path(job: dict, video_format: str = "gif") -> str:
     """Where an episode's video (``gif`` or ``mp4``) goes, relative to the output directory."""
     from glovla.evaluation.video import FORMATS
@@ -309,7 +325,7 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     # episodes, and with jobs dealt out one by one every worker built every scene
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
                        group=lambda j: [j["task"], j["scene"], j["image_size"], j["render_profile"]],
-                       max_batch=max_batch)
+                       max_batch=max_batch, cost=episode_cost)
     for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
         store.append(rec)
     latest = store.latest()
