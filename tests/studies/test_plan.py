@@ -25,6 +25,20 @@ def test_offsets_plan_has_one_shared_base_and_the_papers_levels():
     assert plan.cost_s(2) == pytest.approx(plan.cost_s(1) / 2)
 
 
+def test_the_dry_run_states_eq12s_prediction_per_offset_before_anything_runs():
+    """With the shipped radii (r_o 0.20 m, r_b 0.30 m) and epsilon 0.01 m, only z_g = 0.20 m puts the
+    grasp handoff outside its clips' sphere (0.01 + 0.20 > 0.20)."""
+    lines = describe(build(StudyConfig(study="offsets", policy=f"ckpt:{SHIPPED}")), 1).splitlines()
+    pred = {ln.split()[1]: ln.rsplit(": ", 1)[1] for ln in lines if "Eq. 12" in ln}
+    assert len(pred) == 32  # every swept cell, not the base
+    assert pred["param=z_g,level=16|glovla"] == "outside"
+    assert {k for k, v in pred.items() if v != "covered"} == {"param=z_g,level=16|glovla"}
+    assert "(grasp)" in next(ln for ln in lines if "param=rho_o,level=8|" in ln)
+    assert "(place)" in next(ln for ln in lines if "param=z_p,level=-16|" in ln)
+    made = describe(build(StudyConfig(study="radius", demos="d.hdf5")), 1)
+    assert "Eq. 12" not in made  # no offsets study
+
+
 def test_radius_and_data_efficiency_plans_train_what_each_cell_needs():
     radius = build(StudyConfig(study="radius", demos="d.hdf5"))
     kinds = [s.kind for s in radius.steps]

@@ -326,7 +326,13 @@ def describe(plan: Plan, workers: int = 1) -> str:
     for cell in plan.cells:
         over = ", ".join([f"{k}={v}" for k, v in cell.transport.items()]
                          + ([f"localizer={cell.localizer}"] if cell.localizer != "privileged" else []))
-        lines.append(f"    cell {cell.key():<36} {cell.policy}" + (f"  [{over}]" if over else ""))
+        pred = ""
+        if c.study == "offsets" and cell.label.get("param") in OFFSET_LEVELS:  # Eq. 12, before running
+            from glovla.studies.tables import offset_prediction
+
+            param = cell.label["param"]
+            pred = f"  Eq. 12 ({'grasp' if param in ('rho_o', 'z_g') else 'place'}): {offset_prediction(cell, param)}"
+        lines.append(f"    cell {cell.key():<36} {cell.policy}" + (f"  [{over}]" if over else "") + pred)
     lines.append(f"estimated total: ~{plan.cost_s(workers) / 3600:.1f} h on {workers} worker(s) "
                  f"(2-core rates; a step already done costs nothing)")
     return "\n".join(lines)

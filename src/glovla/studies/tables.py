@@ -78,13 +78,29 @@ def offset_cell(plan: Plan, param: str, level: int) -> Cell | None:
     return next((c for c in plan.cells if (c.label["param"], c.label["level"]) == want), None)
 
 
-def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
-    """Fig. 6 as four tables (one per handoff parameter): rows = levels, columns = conditions,
-    plus Eq. 12's prediction for the grasp (rho_o, z_g) or place (rho_b, z_p) handoff."""
+def offset_prediction(cell: Cell, param: str, study_dir=None) -> str:
+    """Eq. 12 for the handoff that ``param`` moves in ``cell``: ``covered`` (epsilon + ||delta|| <= r
+    of the policy's clips), ``outside``, or ``-`` when the clips' radius is not known (yet)."""
     from glovla.control.transport import TransportConfig
     from glovla.evaluation.coverage import check
     from glovla.policies.factory import parse_spec
     from glovla.studies.run import resolve
+
+    role = "grasp" if param in ("rho_o", "z_g") else "place"
+    spec = cell.policy if study_dir is None else resolve(cell.policy, Path(study_dir))
+    if "@/" in spec:  # a study-made policy before its directory is known
+        return "-"
+    try:
+        cov = {c.role: c for c in check(parse_spec(GLOVLA, spec), TransportConfig(**dict(cell.transport)))}[role]
+    except (ValueError, FileNotFoundError):
+        return "-"
+    return "-" if cov.covered is None else ("covered" if cov.covered else "outside")
+
+
+def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
+    """Fig. 6 as four tables (one per handoff parameter): rows = levels, columns = conditions,
+    plus Eq. 12's prediction for the grasp (rho_o, z_g) or place (rho_b, z_p) handoff."""
+    from glovla.control.transport import TransportConfig
 
     conds = _conditions(plan)
     tables = {}
@@ -96,13 +112,8 @@ def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
             cell = offset_cell(plan, param, level)
             if cell is None:
                 continue
-            cfg = TransportConfig(**dict(cell.transport))
-            value = getattr(cfg, param)
-            try:
-                cov = {c.role: c for c in check(parse_spec(GLOVLA, resolve(cell.policy, Path(study_dir))), cfg)}[role]
-                pred = "-" if cov.covered is None else ("covered" if cov.covered else "outside")
-            except (ValueError, FileNotFoundError):
-                pred = "-"
+            value = getattr(TransportConfig(**dict(cell.transport)), param)
+            pred = offset_prediction(cell, param, study_dir)
             shown = ", ".join(f"{v:+.3f}" for v in value) if isinstance(value, tuple) else f"{value:.3f}"
             rows.append([f"{level:+d} λ" if level else "base", shown, pred,
                          *(fmt(stats.get((cell.key(), k))) for k in conds)])
