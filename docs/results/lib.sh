@@ -8,12 +8,15 @@ train_policy() {  # train_policy NAME DATA...: 3000 steps, robust recipe, one th
   $G train --out "$OUT/ckpt/$name" --steps 3000 --threads 1 --augment robust ${TRAIN_FLAGS:-} --data "$@"
 }
 
-train_three() {  # train_three GRASP_CLIPS PLACE_CLIPS FULL_DATA...: grasp and place side by side, then FullVLA
+train_three() {  # train_three GRASP_CLIPS PLACE_CLIPS FULL_DATA...: the three side by side (one thread each;
+  # on 2 cores no core idles while FullVLA, the longest, trains alone); fails if any fails
   local grasp=$1 place=$2; shift 2
   train_policy grasp "$grasp" & local g=$!
   train_policy place "$place" & local p=$!
-  wait $g; wait $p
-  train_policy full "$@"
+  train_policy full "$@" & local f=$!
+  local rc=0
+  wait $g || rc=$?; wait $p || rc=$?; wait $f || rc=$?
+  return $rc
 }
 
 eval_both() {  # eval_both EVAL FLAGS...: GloVLA and FullVLA with the three policies; exit 3 (some errors) is kept going

@@ -8,7 +8,7 @@
 #   bash docs/results/multi_object/pairs/run.sh OUT
 #
 # Cost on 2 cores (estimate): demos ~1.5 h (30-50 s each on a free core, one worker), training
-# ~1.1 h (grasp and place two at a time, then FullVLA), evaluation ~50 min (300 episodes per method).
+# ~1 h (the three side by side), evaluation ~50 min (300 episodes per method).
 set -euo pipefail
 OUT=${1:?usage: run.sh OUT}
 G=${GLOVLA:-glovla}

@@ -17,9 +17,10 @@
 # records of the stages above pair with them). WORKERS (default 2) sets the processes of demos,
 # masks and eval.
 #
-# Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2), masks ~30 min (85k steps x
-# 2 segmentation renders x ~20 ms / 2), training ~75 min (grasp and place side by side ~40 min,
-# then FullVLA ~35 min), looks and looks_main ~15 min each, clean1 ~10 min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
+# Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2; 2.3 h measured with other work on the
+# cores), masks ~30 min (85k steps x 2 segmentation renders x ~20 ms / 2), training ~60 min (the three
+# side by side, 3 x 3000 steps at ~0.4 s of a core each), looks and looks_main ~15 min each, clean1 ~10
+# min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
 set -euo pipefail
 OUT=${1:?usage: run.sh OUT [STAGE ...]}
 shift
