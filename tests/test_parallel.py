@@ -62,6 +62,10 @@ def test_the_evaluation_plan_costs_hard_scenes_above_medium_above_easy_and_clean
     costs = [episode_cost({"scene": s}) for s in ("hard-03", "medium-07", "clutter-3", "clean", None,
                                                    "look-1", "my-scene.json")]
     assert costs == [2.0, 1.3, 1.0, 1.0, 1.0, 1.0, 1.0]
+    from glovla.challenge.perturbations import DIFFICULTIES
+    from glovla.constants import EPISODE_COST_BY_DIFFICULTY
+
+    assert set(EPISODE_COST_BY_DIFFICULTY) == set(DIFFICULTIES)  # every difficulty weighed
 
 
 def test_a_dead_worker_is_an_error_not_a_hang():
