@@ -276,3 +276,21 @@ def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_co
         r.restore_texture_pixels()
         assert r.released == ()
         np.testing.assert_array_equal(m.tex_data, kept.tex_data)  # byte for byte as built
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("scene", [None, "clutter-3"])
+def test_culled_segmentation_equals_robosuites_labels(sim, scene):
+    """Segmentation renders (background masks, the depth localizer) cull like RGB frames and give
+    robosuite's (objtype, objid) labels pixel for pixel."""
+    sim.reset("ketchup", 3, scene=scene)
+    r, msim = sim.renderer, sim.raw_env.env.sim
+    culled = r.culled_geoms
+    for a in _moves(8, seed=5):
+        sim.step(a)
+        for cam in (sim.config.agentview_camera, sim.config.wrist_camera):
+            got = r.render_segmentation(cam, 64)
+            np.testing.assert_array_equal(got, msim.render(64, 64, camera_name=cam, segmentation=True), err_msg=cam)
+            assert got.shape == (64, 64, 2) and (got[..., 0] >= 0).mean() > 0.5  # labelled, not blank
+    assert r.culled_geoms == culled  # segmentation does not count as RGB frames
+    assert r.segment_culled_geoms > 16  # but it culls (the wrist sees little of the arm)

@@ -617,11 +617,9 @@ class LiberoSim:
         import mujoco
 
         size = int(size or self.config.image_size)
-        msim = self.raw_env.env.sim
-        self.renderer.ctx.gl_ctx.make_current()
-        seg = msim.render(size, size, camera_name=camera, segmentation=True)
+        seg = self.renderer.render_segmentation(camera, size)  # robosuite's labels, with culling
         self.renders += 1
-        model = msim.model._model
+        model = self.raw_env.env.sim.model._model
         objtype, objid = seg[..., 0], seg[..., 1]
         is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
         body = np.full(objid.shape, -1, dtype=np.int64)

@@ -178,6 +178,7 @@ class FrameRenderer:
         self.frames = 0  # frames rendered
         self.drawn_geoms = 0  # geoms handed to mjr_render, summed over frames
         self.culled_geoms = 0  # geoms culling dropped, summed over frames
+        self.segment_culled_geoms = 0  # the same over segmentation renders
         self.ctx = None
         self.lod = None  # what the profile's coarse meshes replaced (glovla.sim.meshes), if any
         self.released: tuple[int, ...] = ()  # 2D textures whose model pixels are given back
@@ -331,6 +332,46 @@ class FrameRenderer:
             GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
             GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, int(pack))
         self.released, self.released_bytes = (), 0
+
+    def render_segmentation(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
+        """What each pixel of ``camera`` shows: (H, W, 2) int32 ``(objtype, objid)``, ``-1`` for none,
+        rows bottom-up; what robosuite's ``MjSim.render(..., segmentation=True)`` returns, with the
+        profile's culling (a geom outside the frustum colours no pixel, so the labels are the same;
+        ``tests/sim/test_render.py`` compares them)."""
+        height = width if height is None else height
+        if self.sim._render_context_offscreen is not self.ctx:
+            self._attach()
+        self.ctx.gl_ctx.make_current()
+        mj, ctx = self._mj, self.ctx
+        if self.profile == PROFILES["reference"] or not self.profile.cull:
+            return self.sim.render(width, height, camera_name=camera, segmentation=True)
+        if width > ctx.con.offWidth or height > ctx.con.offHeight:
+            ctx.update_offscreen_size(max(width, self.model.vis.global_.offwidth),
+                                      max(height, self.model.vis.global_.offheight))
+        ctx.cam.type = mj.mjtCamera.mjCAMERA_FIXED
+        ctx.cam.fixedcamid = self.sim.model.camera_name2id(camera)
+        scn = ctx.scn
+        mj.mjv_updateScene(self.model, self.data, ctx.vopt, ctx.pert, ctx.cam, mj.mjtCatBit.mjCAT_ALL, scn)
+        self.segment_culled_geoms += self._cull(scn, width, height)
+        viewport = mj.MjrRect(0, 0, width, height)
+        scn.flags[mj.mjtRndFlag.mjRND_SEGMENT] = 1
+        scn.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = 1
+        try:
+            mj.mjr_render(viewport, scn, ctx.con)
+        finally:
+            scn.flags[mj.mjtRndFlag.mjRND_SEGMENT] = 0
+            scn.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = 0
+        rgb = np.empty((height, width, 3), dtype=np.uint8)
+        mj.mjr_readPixels(rgb=rgb, depth=None, viewport=viewport, con=ctx.con)
+        # MuJoCo colours geom k of the scene with k + 1 (24 bits over R, G, B); 0 is the background
+        seg = rgb[..., 0].astype(np.int64) + (rgb[..., 1].astype(np.int64) << 8) + (rgb[..., 2].astype(np.int64) << 16)
+        seg[seg >= scn.ngeom + 1] = 0
+        ids = np.full((scn.ngeom + 1, 2), -1, dtype=np.int32)
+        for i in range(scn.ngeom):
+            g = scn.geoms[i]
+            if g.segid != -1:
+                ids[g.segid + 1] = (g.objtype, g.objid)
+        return ids[seg]
 
     def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""
