@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from glovla.constants import CLEAN_SCENE, FULLVLA, GLOVLA
 
@@ -310,6 +311,29 @@ def build(c: StudyConfig) -> Plan:
     return Plan(c, tuple(steps), tuple(cells))
 
 
+def resolve(text: str, out: Path) -> str:
+    """``@/rel`` (inside a spec or path) -> the absolute path under the study directory ``out``."""
+    return text.replace("@/", f"{Path(out).resolve()}/")
+
+
+def offset_prediction(cell: Cell, param: str, study_dir=None) -> str:
+    """Eq. 12 for the handoff that ``param`` moves in ``cell``: ``covered`` (epsilon + ||delta|| <= r
+    of the policy's clips), ``outside``, or ``-`` when the clips' radius is not known (yet)."""
+    from glovla.control.transport import TransportConfig
+    from glovla.evaluation.coverage import check
+    from glovla.policies.factory import parse_spec
+
+    role = "grasp" if param in ("rho_o", "z_g") else "place"
+    spec = cell.policy if study_dir is None else resolve(cell.policy, Path(study_dir))
+    if "@/" in spec:  # a study-made policy before its directory is known
+        return "-"
+    try:
+        cov = {c.role: c for c in check(parse_spec(GLOVLA, spec), TransportConfig(**dict(cell.transport)))}[role]
+    except (ValueError, FileNotFoundError):
+        return "-"
+    return "-" if cov.covered is None else ("covered" if cov.covered else "outside")
+
+
 def describe(plan: Plan, workers: int = 1) -> str:
     """The plan as a table, for ``--dry-run``: steps, cells and the estimated cost."""
     c = plan.config
@@ -328,8 +352,6 @@ def describe(plan: Plan, workers: int = 1) -> str:
                          + ([f"localizer={cell.localizer}"] if cell.localizer != "privileged" else []))
         pred = ""
         if c.study == "offsets" and cell.label.get("param") in OFFSET_LEVELS:  # Eq. 12, before running
-            from glovla.studies.tables import offset_prediction
-
             param = cell.label["param"]
             pred = f"  Eq. 12 ({'grasp' if param in ('rho_o', 'z_g') else 'place'}): {offset_prediction(cell, param)}"
         lines.append(f"    cell {cell.key():<36} {cell.policy}" + (f"  [{over}]" if over else "") + pred)

@@ -16,12 +16,7 @@ import time
 from pathlib import Path
 
 from glovla.io import write_json_atomic
-from glovla.studies.plan import Cell, Plan, Step
-
-
-def resolve(text: str, out: Path) -> str:
-    """``@/rel`` (inside a spec or path) -> the absolute path under the study directory ``out``."""
-    return text.replace("@/", f"{out.resolve()}/")
+from glovla.studies.plan import Cell, Plan, Step, resolve  # noqa: F401 (resolve: re-exported)
 
 
 def _done(step: Step, out: Path) -> bool:

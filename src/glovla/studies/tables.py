@@ -14,7 +14,7 @@ import numpy as np
 
 from glovla.constants import FULLVLA, GLOVLA
 from glovla.sim.scene import is_clean
-from glovla.studies.plan import OFFSET_LEVELS, Cell, Plan, Step, StudyConfig
+from glovla.studies.plan import OFFSET_LEVELS, Cell, Plan, Step, StudyConfig, offset_prediction
 
 
 def load_plan(study_dir) -> Plan:
@@ -76,25 +76,6 @@ def offset_cell(plan: Plan, param: str, level: int) -> Cell | None:
     """The offsets plan's cell of ``param`` at ``level`` (level 0: the one base cell), or None."""
     want = ("base", 0) if level == 0 else (param, level)
     return next((c for c in plan.cells if (c.label["param"], c.label["level"]) == want), None)
-
-
-def offset_prediction(cell: Cell, param: str, study_dir=None) -> str:
-    """Eq. 12 for the handoff that ``param`` moves in ``cell``: ``covered`` (epsilon + ||delta|| <= r
-    of the policy's clips), ``outside``, or ``-`` when the clips' radius is not known (yet)."""
-    from glovla.control.transport import TransportConfig
-    from glovla.evaluation.coverage import check
-    from glovla.policies.factory import parse_spec
-    from glovla.studies.run import resolve
-
-    role = "grasp" if param in ("rho_o", "z_g") else "place"
-    spec = cell.policy if study_dir is None else resolve(cell.policy, Path(study_dir))
-    if "@/" in spec:  # a study-made policy before its directory is known
-        return "-"
-    try:
-        cov = {c.role: c for c in check(parse_spec(GLOVLA, spec), TransportConfig(**dict(cell.transport)))}[role]
-    except (ValueError, FileNotFoundError):
-        return "-"
-    return "-" if cov.covered is None else ("covered" if cov.covered else "outside")
 
 
 def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
