@@ -95,9 +95,8 @@ def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: 
     for bucket in buckets.values():
         step = max_batch if max_batch > 0 else len(bucket)
         batches.extend(bucket[i:i + step] for i in range(0, len(bucket), step))
-    if cost is None:
-        return sorted(batches, key=len, reverse=True)  # stable: equal sizes keep their order
-    return sorted(batches, key=lambda b: sum(cost(j) for j in b), reverse=True)
+    length = len if cost is None else (lambda b: sum(map(cost, b)))
+    return sorted(batches, key=length, reverse=True)  # stable: equal lengths keep their order
 
 
 def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1, backend: str = "local",

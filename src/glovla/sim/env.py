@@ -97,13 +97,14 @@ class SimConfig:
         release_texture_pixels: once the model's textures are in its GL context, hand the model's
             own copy of its 2D textures' pixels back to the OS
             (:meth:`glovla.sim.render.FrameRenderer.release_texture_pixels`: read back from the
-            context whenever a new one needs them; frames unchanged): 104-153 MiB less per
-            worker on this suite's scenes.
+            context whenever a new one needs them; frames unchanged): 89-156 MiB less per
+            worker on this suite's scenes (``benchmarks/worker_memory.py``).
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
             between model compiles; process-wide, set at each build), MiB; ``None`` leaves
             MuJoCo's default (500 MiB). It trades memory for build time: over 11 builds of
-            clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``) 500 MiB held a
-            worker at 1639-2219 MiB with 2.7 s per later build, 0 at 1408-1763 MiB with 4.1 s.
+            clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``, texture pixels
+            released) 500 MiB held a worker at 1605-2122 MiB, 0 at 1374-1675 MiB, each later
+            build 1.3-1.7 s dearer.
     """
 
     image_size: int = K.SIM_IMAGE_SIZE

@@ -275,7 +275,8 @@ class FrameRenderer:
         which robosuite's ``update_offscreen_size`` makes when a frame outgrows the offscreen
         buffer. This renderer wraps that method: the pixels are read back from the current context
         first (level 0, byte for byte as uploaded) and released again after. On this suite's
-        scenes the release is 104 MiB (a clean scene) to 153 MiB (hard-03) of a worker's memory.
+        scenes the release is 89 MiB (a clean scene) to 124-156 MiB (hard ones) of a worker's memory
+        (``benchmarks/worker_memory.py``, ``docs/results/rendering/memory/``).
 
         Until :meth:`restore_texture_pixels`, a released texture's bytes in ``tex_data`` read as
         zeros (but for the partial pages at its ends): code that changes a texture writes it
@@ -333,26 +334,38 @@ class FrameRenderer:
             GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, int(pack))
         self.released, self.released_bytes = (), 0
 
+    def _current(self) -> None:
+        """Use robosuite's current offscreen context, made current: each robosuite context owns a
+        GL context, and with several simulators in one process the one drawn into must be current
+        (robosuite's own render assumes it is)."""
+        if self.sim._render_context_offscreen is not self.ctx:  # robosuite made a new context
+            self._attach()
+        self.ctx.gl_ctx.make_current()
+
+    def _scene(self, camera: str, width: int, height: int) -> int:
+        """Update the context's scene for ``camera`` into a ``width`` x ``height`` buffer (grown
+        if needed) and cull it as the profile says; returns the geoms culled."""
+        mj, ctx = self._mj, self.ctx
+        if width > ctx.con.offWidth or height > ctx.con.offHeight:
+            ctx.update_offscreen_size(max(width, self.model.vis.global_.offwidth),
+                                      max(height, self.model.vis.global_.offheight))
+        ctx.cam.type = mj.mjtCamera.mjCAMERA_FIXED
+        ctx.cam.fixedcamid = self.sim.model.camera_name2id(camera)
+        mj.mjv_updateScene(self.model, self.data, ctx.vopt, ctx.pert, ctx.cam, mj.mjtCatBit.mjCAT_ALL, ctx.scn)
+        return self._cull(ctx.scn, width, height) if self.profile.cull else 0
+
     def render_segmentation(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """What each pixel of ``camera`` shows: (H, W, 2) int32 ``(objtype, objid)``, ``-1`` for none,
         rows bottom-up; what robosuite's ``MjSim.render(..., segmentation=True)`` returns, with the
         profile's culling (a geom outside the frustum colours no pixel, so the labels are the same;
         ``tests/sim/test_render.py`` compares them)."""
         height = width if height is None else height
-        if self.sim._render_context_offscreen is not self.ctx:
-            self._attach()
-        self.ctx.gl_ctx.make_current()
-        mj, ctx = self._mj, self.ctx
+        self._current()
         if self.profile == PROFILES["reference"] or not self.profile.cull:
             return self.sim.render(width, height, camera_name=camera, segmentation=True)
-        if width > ctx.con.offWidth or height > ctx.con.offHeight:
-            ctx.update_offscreen_size(max(width, self.model.vis.global_.offwidth),
-                                      max(height, self.model.vis.global_.offheight))
-        ctx.cam.type = mj.mjtCamera.mjCAMERA_FIXED
-        ctx.cam.fixedcamid = self.sim.model.camera_name2id(camera)
+        mj, ctx = self._mj, self.ctx
         scn = ctx.scn
-        mj.mjv_updateScene(self.model, self.data, ctx.vopt, ctx.pert, ctx.cam, mj.mjtCatBit.mjCAT_ALL, scn)
-        self.segment_culled_geoms += self._cull(scn, width, height)
+        self.segment_culled_geoms += self._scene(camera, width, height)
         viewport = mj.MjrRect(0, 0, width, height)
         scn.flags[mj.mjtRndFlag.mjRND_SEGMENT] = 1
         scn.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = 1
@@ -376,24 +389,12 @@ class FrameRenderer:
     def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""
         height = width if height is None else height
-        if self.sim._render_context_offscreen is not self.ctx:  # robosuite made a new context
-            self._attach()
+        self._current()
         self.frames += 1
-        # Each robosuite context owns a GL context; with several simulators in one process the
-        # one drawn into must be current (robosuite's own render assumes it is).
-        self.ctx.gl_ctx.make_current()
         if self.profile == PROFILES["reference"]:
             return self.sim.render(width, height, camera_name=camera)
-        mj = self._mj
-        ctx = self.ctx
-        if width > ctx.con.offWidth or height > ctx.con.offHeight:
-            ctx.update_offscreen_size(max(width, self.model.vis.global_.offwidth),
-                                      max(height, self.model.vis.global_.offheight))
-        ctx.cam.type = mj.mjtCamera.mjCAMERA_FIXED
-        ctx.cam.fixedcamid = self.sim.model.camera_name2id(camera)
-        mj.mjv_updateScene(self.model, self.data, ctx.vopt, ctx.pert, ctx.cam,
-                           mj.mjtCatBit.mjCAT_ALL, ctx.scn)
-        culled = self._cull(ctx.scn, width, height) if self.profile.cull else 0
+        mj, ctx = self._mj, self.ctx
+        culled = self._scene(camera, width, height)
         self.culled_geoms += culled
         self.drawn_geoms += ctx.scn.ngeom - culled
         viewport = mj.MjrRect(0, 0, width, height)

@@ -316,6 +316,11 @@ def resolve(text: str, out: Path) -> str:
     return text.replace("@/", f"{Path(out).resolve()}/")
 
 
+def offset_role(param: str) -> str:
+    """The local policy whose handoff an offset parameter moves: ``grasp`` (rho_o, z_g) or ``place``."""
+    return "grasp" if param in ("rho_o", "z_g") else "place"
+
+
 def offset_prediction(cell: Cell, param: str, study_dir=None) -> str:
     """Eq. 12 for the handoff that ``param`` moves in ``cell``: ``covered`` (epsilon + ||delta|| <= r
     of the policy's clips), ``outside``, or ``-`` when the clips' radius is not known (yet)."""
@@ -323,7 +328,7 @@ def offset_prediction(cell: Cell, param: str, study_dir=None) -> str:
     from glovla.evaluation.coverage import check
     from glovla.policies.factory import parse_spec
 
-    role = "grasp" if param in ("rho_o", "z_g") else "place"
+    role = offset_role(param)
     spec = cell.policy if study_dir is None else resolve(cell.policy, Path(study_dir))
     if "@/" in spec:  # a study-made policy before its directory is known
         return "-"
@@ -353,7 +358,7 @@ def describe(plan: Plan, workers: int = 1) -> str:
         pred = ""
         if c.study == "offsets" and cell.label.get("param") in OFFSET_LEVELS:  # Eq. 12, before running
             param = cell.label["param"]
-            pred = f"  Eq. 12 ({'grasp' if param in ('rho_o', 'z_g') else 'place'}): {offset_prediction(cell, param)}"
+            pred = f"  Eq. 12 ({offset_role(param)}): {offset_prediction(cell, param)}"
         lines.append(f"    cell {cell.key():<36} {cell.policy}" + (f"  [{over}]" if over else "") + pred)
     lines.append(f"estimated total: ~{plan.cost_s(workers) / 3600:.1f} h on {workers} worker(s) "
                  f"(2-core rates; a step already done costs nothing)")

@@ -14,7 +14,7 @@ import numpy as np
 
 from glovla.constants import FULLVLA, GLOVLA
 from glovla.sim.scene import is_clean
-from glovla.studies.plan import OFFSET_LEVELS, Cell, Plan, Step, StudyConfig, offset_prediction
+from glovla.studies.plan import OFFSET_LEVELS, Cell, Plan, Step, StudyConfig, offset_prediction, offset_role
 
 
 def load_plan(study_dir) -> Plan:
@@ -87,7 +87,7 @@ def offsets_tables(plan: Plan, stats: dict, study_dir) -> dict[str, dict]:
     tables = {}
     for param in swept_params(plan):
         lam, levels = OFFSET_LEVELS[param]
-        role = "grasp" if param in ("rho_o", "z_g") else "place"
+        role = offset_role(param)
         rows = []
         for level in levels:
             cell = offset_cell(plan, param, level)
