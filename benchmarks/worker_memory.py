@@ -1,7 +1,7 @@
 """Resident memory of one simulator process across scene builds (what an evaluation worker holds).
 
     python benchmarks/worker_memory.py [--scenes N] [--image-size 64] [--render-profile faithful]
-                                       [--asset-cache-mb MIB] [--keep-texture-pixels]
+                                       [--asset-cache-mb MIB] [--keep-texture-pixels] [--keep-last-xml]
 
 Imports torch first (an evaluation worker holds a policy: ~190 MiB), then builds a sequence of
 (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of several tasks, then
@@ -38,9 +38,12 @@ def main() -> None:
     ap.add_argument("--render-profile", default="faithful",
                     help="reference = textures as LIBERO ships them; the others cap them (glovla.sim.textures)")
     ap.add_argument("--asset-cache-mb", type=int, default=None,
-                    help="MuJoCo's asset cache capacity (SimConfig.asset_cache_mb; default: MuJoCo's 500 MiB)")
+                    help="MuJoCo's asset cache capacity (SimConfig.asset_cache_mb; default: SimConfig's, "
+                         "glovla.constants.SIM_ASSET_CACHE_MB; -1: MuJoCo's own 500 MiB)")
     ap.add_argument("--keep-texture-pixels", action="store_true",
                     help="keep the model's copy of its texture pixels (SimConfig.release_texture_pixels=False)")
+    ap.add_argument("--keep-last-xml", action="store_true",
+                    help="keep MuJoCo's spec of the last compiled XML (SimConfig.keep_last_xml=True)")
     args = ap.parse_args()
 
     import time
@@ -51,12 +54,15 @@ def main() -> None:
     from glovla.scenes import simulator
     from glovla.sim import SimConfig
 
+    cache = {} if args.asset_cache_mb is None else {"asset_cache_mb": None if args.asset_cache_mb < 0
+                                                    else args.asset_cache_mb}
+    config = SimConfig(image_size=args.image_size, render_profile=args.render_profile, **cache,
+                       release_texture_pixels=not args.keep_texture_pixels, keep_last_xml=args.keep_last_xml)
     print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}; "
-          f"asset cache {'default' if args.asset_cache_mb is None else args.asset_cache_mb} MiB; texture pixels "
-          f"{'kept' if args.keep_texture_pixels else 'released once uploaded'}")
-    sim = simulator(SimConfig(image_size=args.image_size, render_profile=args.render_profile,
-                              asset_cache_mb=args.asset_cache_mb,
-                              release_texture_pixels=not args.keep_texture_pixels))
+          f"asset cache {'MuJoCo default' if config.asset_cache_mb is None else config.asset_cache_mb} MiB; "
+          f"texture pixels {'kept' if args.keep_texture_pixels else 'released once uploaded'}; last XML spec "
+          f"{'kept' if args.keep_last_xml else 'freed after each build'}")
+    sim = simulator(config)
     alive = []
     peak = 0.0
     import mujoco

@@ -48,6 +48,11 @@ PREVIEW_IMAGE_SIZE = 256  #: one scene's picture (``glovla challenge render --sc
 SHEET_IMAGE_SIZE = 128  #: one cell of a contact sheet (``glovla challenge render --scenes``)
 OPENPI_IMAGE_SIZE = 224  #: what openpi's LIBERO policies are served at
 
+#: MuJoCo's asset cache per simulator process, MiB (its own default: 500). A clean LIBERO-Object
+#: scene's decoded assets fill ~260 MiB; builds with 256 are as fast as with 500 and a worker ~240 MiB
+#: smaller (benchmarks/worker_memory.py; 0: ~260 MiB smaller still, each build ~1.5 s dearer)
+SIM_ASSET_CACHE_MB = 256
+
 #: The two methods compared (records, CLI and tables spell them this way), and their labels.
 GLOVLA = "glovla"  #: the hybrid policy: transport controller + local grasp / place policies
 FULLVLA = "fullvla"  #: one policy for the whole episode

@@ -134,15 +134,15 @@ def simulator(config: SimConfig | None = None) -> LiberoSim:
 def worker_simulator(image_size: int = SIM_IMAGE_SIZE, render_profile: str | None = None,
                      asset_cache_mb: int | None = None) -> LiberoSim:
     """This process's simulator (one per worker process, rebuilt only for another image size,
-    rendering profile or asset cache; ``None``: the default profile, MuJoCo's default cache).
+    rendering profile or asset cache; ``None``: :class:`~glovla.sim.SimConfig`'s defaults).
 
     Every job kind (evaluation, expert rollouts, feasibility, previews) shares it, so a worker
     holds one MuJoCo model and one renderer at a time.
     """
     from glovla.parallel import worker_state
 
-    config = SimConfig(image_size=int(image_size), render_profile=render_profile or DEFAULT_PROFILE,
-                       asset_cache_mb=asset_cache_mb)
+    cache = {} if asset_cache_mb is None else {"asset_cache_mb": int(asset_cache_mb)}
+    config = SimConfig(image_size=int(image_size), render_profile=render_profile or DEFAULT_PROFILE, **cache)
     st = worker_state()
     sim = st.get("sim")
     if sim is None or sim.config != config:

@@ -48,7 +48,8 @@ def test_anything_else_keeps_robosuites_path_with_a_reason(env, words):
 def test_the_asset_cache_setting_is_checked():
     from glovla.sim import SimConfig
 
-    assert SimConfig().asset_cache_mb is None  # MuJoCo's own default
+    assert SimConfig().asset_cache_mb == 256  # glovla.constants.SIM_ASSET_CACHE_MB (MuJoCo's: 500)
+    assert SimConfig(asset_cache_mb=None).asset_cache_mb is None  # leave MuJoCo's setting
     assert SimConfig(asset_cache_mb=0).asset_cache_mb == 0
     for bad in (-1, 1 << 21):
         with pytest.raises(ValueError, match="asset_cache_mb"):

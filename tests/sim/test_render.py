@@ -2,6 +2,7 @@
 profile's pixels equal robosuite's own renderer's, the fast one's differ, and closing one
 simulator leaves another's frames intact."""
 
+import os
 import weakref
 
 import numpy as np
@@ -244,16 +245,21 @@ def test_the_lod_profile_draws_coarse_meshes_and_leaves_the_physics_model_alone(
 
 
 @pytest.mark.sim
-def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_context(sim):
+def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_context(sim, tmp_path):
     """The model's 2D texture pixels are given back once uploaded (the default); frames equal a
     build that keeps them, a frame larger than the offscreen buffer (robosuite makes a new
-    context, which uploads tex_data) too, and restoring reads the exact bytes back."""
+    context, which uploads tex_data) too, and restoring reads the exact bytes back. The build
+    also frees MuJoCo's spec of the compiled XML (glovla.sim.memory)."""
+    import mujoco
+
     from glovla.scenes import simulator
     from glovla.sim.textures import TEXTURE_2D
 
     with simulator(SimConfig(image_size=64, release_texture_pixels=False)) as keep:
-        for s in (sim, keep):
+        for s in (keep, sim):
             s.reset("butter", 1, scene="hard-03")
+        with pytest.raises(mujoco.FatalError, match="No XML model loaded"):  # SimConfig.keep_last_xml
+            mujoco.mj_saveLastXML(os.path.join(str(tmp_path), "last.xml"), sim.raw_env.env.sim.model._model)
         m, kept = sim.raw_env.env.sim.model._model, keep.raw_env.env.sim.model._model
         r = sim.renderer
         assert r.released and r.released_bytes > 100 * 2**20  # hard-03: 137 MiB

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from glovla.cli.common import EVAL_SUITES, EXIT_EPISODE_ERRORS, add_run_flags, check_scene, run_config, scenes_arg
 from glovla.cli.flags import parse_overrides, print_json
-from glovla.constants import GLOVLA, METHODS
+from glovla.constants import GLOVLA, METHODS, SIM_ASSET_CACHE_MB
 from glovla.evaluation.protocol import EPISODES_PER_RUN
 from glovla.grounding import DEFAULT_IDENTIFIER, IDENTIFIERS
 from glovla.policies.factory import image_size_for, spec_help
@@ -246,9 +246,9 @@ def register(sub) -> None:
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
     ev.add_argument("--asset-cache-mb", type=int, default=None, metavar="MIB",
-                    help="capacity of MuJoCo's asset cache in each worker (default: MuJoCo's 500 MiB); 0 kept a "
-                         "worker 230-460 MiB smaller and made each later scene build ~1.3 s slower "
-                         "(benchmarks/worker_memory.py)")
+                    help=f"capacity of MuJoCo's asset cache in each worker (default: {SIM_ASSET_CACHE_MB}; "
+                         "MuJoCo's own: 500); 0 kept a worker 240-260 MiB smaller and made each later scene "
+                         "build ~1.5 s slower (benchmarks/worker_memory.py)")
     ev.add_argument("--render-profile", default=None, choices=sorted(PROFILES),
                     help="how camera frames are drawn: faithful (the default for our policies; robosuite's "
                          "pixels with less work), upstream (the default for openpi / GR00T / LeRobot policies: "

@@ -32,6 +32,7 @@ from glovla.sim.bodies import BodyBox
 from glovla.sim.lean_control import LeanArmControl
 from glovla.sim.lean_control import unsupported as unsupported_lean
 from glovla.sim.libero_setup import libero_path, setup_libero
+from glovla.sim.memory import free_last_xml, trim_heap
 from glovla.sim.render import DEFAULT_PROFILE, FrameRenderer
 from glovla.sim.render import profile as render_profile
 from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
@@ -101,10 +102,17 @@ class SimConfig:
             worker on this suite's scenes (``benchmarks/worker_memory.py``).
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
             between model compiles; process-wide, set at each build), MiB; ``None`` leaves
-            MuJoCo's default (500 MiB). It trades memory for build time: over 11 builds of
-            clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``, texture pixels
-            released) 500 MiB held a worker at 1605-2122 MiB, 0 at 1374-1675 MiB, each later
-            build 1.3-1.7 s dearer.
+            MuJoCo's own setting (500 MiB unless changed). It trades memory for build time: over
+            11 builds of clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``,
+            texture pixels released, the last XML's spec freed) 500 MiB held a worker at
+            1330-1801 MiB, 256 (the default, :data:`glovla.constants.SIM_ASSET_CACHE_MB`) at
+            1319-1562 MiB with builds as fast, 0 at 1082-1301 MiB with each later build ~1.5 s
+            dearer (the compile parses every mesh file again).
+        keep_last_xml: keep the spec MuJoCo holds of the last XML it compiled, which only
+            ``mj_saveLastXML`` reads (robosuite's ``MjModel.get_xml()``). Off by default: it is
+            freed after each build (:func:`glovla.sim.memory.free_last_xml`), 200-270 MiB of a
+            worker's memory (``benchmarks/worker_memory.py --keep-last-xml``); set it to call
+            ``get_xml()`` on the raw environment.
     """
 
     image_size: int = K.SIM_IMAGE_SIZE
@@ -115,7 +123,8 @@ class SimConfig:
     duplicate_forward: bool = False
     lean_control: bool = True
     release_texture_pixels: bool = True
-    asset_cache_mb: int | None = None
+    asset_cache_mb: int | None = K.SIM_ASSET_CACHE_MB
+    keep_last_xml: bool = False
 
     def __post_init__(self):
         if not (16 <= int(self.image_size) <= 1024):
@@ -197,21 +206,6 @@ def _write_bddl(text: str, name: str, folder: str = "tasks") -> str:
 def _write_scene_bddl(scene, source_path: str) -> str:
     """Write ``scene``'s BDDL (its changes to the BDDL at ``source_path``); return its path."""
     return _write_bddl(scene.bddl(Path(source_path).read_text(encoding="utf-8")), scene.bddl_name, "scenes")
-
-
-def _trim_heap() -> None:
-    """Return freed heap pages to the OS (glibc ``malloc_trim``; a no-op elsewhere).
-
-    A LIBERO build allocates and frees hundreds of MB (model compile, texture decoding); without
-    this a process kept 100-480 MB more resident after each build (``benchmarks/worker_memory.py``,
-    11 builds: 1.69-2.91 GB untrimmed, 1.60-2.57 GB trimmed).
-    """
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6").malloc_trim(0)
-    except (OSError, AttributeError):  # pragma: no cover - not glibc
-        pass
 
 
 _LIVE: "weakref.WeakSet[LiberoSim]" = weakref.WeakSet()
@@ -370,7 +364,9 @@ class LiberoSim:
         self._task = task
         if self.config.release_texture_pixels:  # after bind: a scene may copy textures it changes
             self._renderer.release_texture_pixels()
-        _trim_heap()  # the compile's and the old model's freed pages back to the OS
+        if not self.config.keep_last_xml:
+            free_last_xml()  # the compiler's spec of this model (glovla.sim.memory)
+        trim_heap()  # the compile's and the old model's freed pages back to the OS
 
     def init_states(self, task) -> np.ndarray:
         """The official init states of ``task``, (N, state_dim) float (clean layout)."""
