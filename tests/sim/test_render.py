@@ -2,6 +2,7 @@
 profile's pixels equal robosuite's own renderer's, the fast one's differ, and closing one
 simulator leaves another's frames intact."""
 
+import gc
 import os
 import weakref
 
@@ -102,7 +103,8 @@ def test_fast_profile_changes_edges_only(sim):
 @pytest.mark.sim
 def test_rebuilding_one_simulator_leaves_every_frame_intact(sim):
     """MuJoCo frees GL objects in whichever GL context is current; an environment's must go at
-    once, in its own context, not later in another simulator's (or its successor's)."""
+    once, in its own context, not later in another simulator's (or its successor's), even when
+    somebody still holds its renderer."""
     from glovla.scenes import simulator
 
     with simulator(SimConfig(image_size=64)) as other:
@@ -116,6 +118,17 @@ def test_rebuilding_one_simulator_leaves_every_frame_intact(sim):
         np.testing.assert_array_equal(sim.observe(pixels=True)["image"], milk)
         sim.reset("ketchup", 0)
         np.testing.assert_array_equal(sim.observe(pixels=True)["image"], ketchup)
+        # a renderer held across a rebuild: freed at the rebuild, so collecting it later frees
+        # nothing of the new context's (it used to darken the new scene's frames)
+        held = other.renderer
+        other.reset("milk", 0)
+        with pytest.raises(RuntimeError, match="closed or rebuilt"):
+            held.render(other.config.agentview_camera, 64)
+        seg = other.renderer.render_segmentation(other.config.agentview_camera, 64)
+        del held
+        gc.collect()
+        np.testing.assert_array_equal(other.observe(pixels=True)["image"], milk)
+        np.testing.assert_array_equal(other.renderer.render_segmentation(other.config.agentview_camera, 64), seg)
 
 
 @pytest.mark.sim

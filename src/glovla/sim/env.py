@@ -723,18 +723,18 @@ class LiberoSim:
     def close(self) -> None:
         """Free the simulator and its EGL context (idempotent)."""
         env, self._env = self._env, None
-        gl = self._renderer.ctx.gl_ctx if self._renderer is not None else None
-        self._renderer = None  # robosuite's render context must have no holder left but its sim
+        renderer, self._renderer = self._renderer, None
         self._task = None
         self._scene = None
         if env is not None:
             try:
-                if gl is not None:
+                if renderer is not None:
                     # MuJoCo frees a context's GL objects (textures, meshes, framebuffers) in
                     # whichever GL context is current, and robosuite frees the render context
-                    # in close() (or, if anything still holds it, at some later garbage
-                    # collection): make ours current, or another simulator's objects go with it.
-                    gl.make_current()
+                    # in close() or, if anything still holds it (a user's `r = sim.renderer`),
+                    # at some later garbage collection: free them now, in their own context,
+                    # or another simulator's objects of the same names go with them.
+                    renderer.close()
                 env.close()
             except Exception:  # pragma: no cover - teardown noise from EGL drivers
                 pass

@@ -182,6 +182,7 @@ class FrameRenderer:
         self.ctx = None
         self.lod = None  # what the profile's coarse meshes replaced (glovla.sim.meshes), if any
         self.released: tuple[int, ...] = ()  # 2D textures whose model pixels are given back
+        self.closed = False  # set by close(): the simulator was closed or rebuilt
         self.released_bytes = 0  # bytes of tex_data handed back to the OS by the last release
         self._attach()
         if self.profile.linear_textures:
@@ -334,10 +335,30 @@ class FrameRenderer:
             GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, int(pack))
         self.released, self.released_bytes = (), 0
 
+    def close(self) -> None:
+        """Free the render context's GL objects now, in its own GL context (idempotent).
+
+        MuJoCo deletes a context's textures, meshes and framebuffers in whichever GL context is
+        current, and robosuite's render context frees them when it is garbage-collected, so a
+        renderer somebody still held (``r = sim.renderer`` across a rebuild) would, collected
+        later, delete objects of the same names in another simulator's context: its frames go
+        dark. Freed here, that later free finds nothing left. Drawing afterwards raises.
+        """
+        if self.closed:
+            return
+        self.closed = True
+        ctx = self.ctx
+        if ctx is not None and getattr(ctx, "con", None) is not None:
+            ctx.gl_ctx.make_current()
+            ctx.con.free()
+
     def _current(self) -> None:
         """Use robosuite's current offscreen context, made current: each robosuite context owns a
         GL context, and with several simulators in one process the one drawn into must be current
         (robosuite's own render assumes it is)."""
+        if self.closed:
+            raise RuntimeError("this renderer's simulator was closed or rebuilt (a reset into another "
+                               "task or scene); take sim.renderer again after the reset")
         if self.sim._render_context_offscreen is not self.ctx:  # robosuite made a new context
             self._attach()
         self.ctx.gl_ctx.make_current()
