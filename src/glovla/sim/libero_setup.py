@@ -4,13 +4,17 @@
   (under ``$GLOVLA_CACHE``, default ``~/.cache/glovla``), so LIBERO never prompts or writes to ``~``.
 - Rendering is headless EGL unless the user chose another ``MUJOCO_GL``.
 - robosuite's "no private macro file" warnings are silenced.
+- robosuite's on-screen OpenCV viewer is imported when first used, not with robosuite (OpenCV
+  with its Qt libraries is ~31 MiB of every simulator process; nothing headless opens it).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import logging
 import os
 import sys
+import types
 from pathlib import Path
 
 _DONE = False
@@ -34,6 +38,7 @@ def setup_libero() -> None:
         os.environ["LIBERO_CONFIG_PATH"] = str(cfg_dir)
     logging.getLogger("robosuite_logs").setLevel(logging.ERROR)
     try:
+        _defer_opencv_viewer()
         # robosuite first: its macro warning goes through the logger silenced above
         # isort: off
         import robosuite  # noqa: F401
@@ -59,6 +64,50 @@ def setup_libero() -> None:
         with atomic_path(cfg_file) as tmp:
             tmp.write_text(yaml.safe_dump(libero_root.get_default_path_dict()))
     _DONE = True
+
+
+OPENCV_VIEWER = "robosuite.utils.opencv_renderer"
+
+
+def _defer_opencv_viewer() -> None:
+    """Let ``robosuite.utils`` import its ``OpenCVRenderer`` without importing OpenCV.
+
+    robosuite's ``utils/__init__`` imports the on-screen viewer (``import cv2``) that only
+    ``has_renderer=True`` environments open. Before robosuite is first imported, a stand-in
+    module takes the viewer module's place: its ``OpenCVRenderer`` loads robosuite's own module
+    (and OpenCV) at the first construction and returns the real viewer. Does nothing if
+    robosuite is imported already or its file is not where robosuite 1.4 keeps it.
+    """
+    if "robosuite" in sys.modules or OPENCV_VIEWER in sys.modules:
+        return
+    spec = importlib.util.find_spec("robosuite")
+    if spec is None or spec.origin is None:
+        return
+    path = Path(spec.origin).parent / "utils" / "opencv_renderer.py"
+    if not path.is_file():
+        return
+
+    def real_viewer() -> type:
+        name = OPENCV_VIEWER + "_real"
+        mod = sys.modules.get(name)
+        if mod is None:
+            loader_spec = importlib.util.spec_from_file_location(name, path)
+            mod = importlib.util.module_from_spec(loader_spec)
+            loader_spec.loader.exec_module(mod)
+            sys.modules[name] = mod
+        return mod.OpenCVRenderer
+
+    class OpenCVRenderer:
+        """robosuite's OpenCV viewer, imported at the first construction."""
+
+        def __new__(cls, *args, **kwargs):
+            return real_viewer()(*args, **kwargs)
+
+    stand_in = types.ModuleType(OPENCV_VIEWER, "robosuite's OpenCV viewer, loaded when first used (glovla)")
+    stand_in.__file__ = str(path)
+    stand_in.OpenCVRenderer = OpenCVRenderer
+    stand_in.real_viewer = real_viewer
+    sys.modules[OPENCV_VIEWER] = stand_in
 
 
 def _release_import_tracebacks() -> None:
