@@ -2,6 +2,7 @@
 
     python benchmarks/worker_memory.py [--scenes N] [--image-size 64] [--render-profile faithful]
                                        [--asset-cache-mb MIB] [--keep-texture-pixels] [--keep-last-xml]
+                                       [--no-fit-render-buffers]
 
 Imports torch first (an evaluation worker holds a policy: ~190 MiB), then builds a sequence of
 (task, scene) pairs the way a worker meets them (clean, easy, hard scenes of several tasks, then
@@ -44,6 +45,8 @@ def main() -> None:
                     help="keep the model's copy of its texture pixels (SimConfig.release_texture_pixels=False)")
     ap.add_argument("--keep-last-xml", action="store_true",
                     help="keep MuJoCo's spec of the last compiled XML (SimConfig.keep_last_xml=True)")
+    ap.add_argument("--no-fit-render-buffers", action="store_true",
+                    help="LIBERO's 640 x 480 framebuffer and 4096 px shadow map (SimConfig.fit_render_buffers=False)")
     args = ap.parse_args()
 
     import time
@@ -57,11 +60,13 @@ def main() -> None:
     cache = {} if args.asset_cache_mb is None else {"asset_cache_mb": None if args.asset_cache_mb < 0
                                                     else args.asset_cache_mb}
     config = SimConfig(image_size=args.image_size, render_profile=args.render_profile, **cache,
-                       release_texture_pixels=not args.keep_texture_pixels, keep_last_xml=args.keep_last_xml)
+                       release_texture_pixels=not args.keep_texture_pixels, keep_last_xml=args.keep_last_xml,
+                       fit_render_buffers=not args.no_fit_render_buffers)
     print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}; "
           f"asset cache {'MuJoCo default' if config.asset_cache_mb is None else config.asset_cache_mb} MiB; "
           f"texture pixels {'kept' if args.keep_texture_pixels else 'released once uploaded'}; last XML spec "
-          f"{'kept' if args.keep_last_xml else 'freed after each build'}")
+          f"{'kept' if args.keep_last_xml else 'freed after each build'}; render buffers "
+          f"{'as LIBERO makes them' if args.no_fit_render_buffers else 'fitted'}")
     sim = simulator(config)
     alive = []
     peak = 0.0

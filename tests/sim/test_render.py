@@ -262,13 +262,15 @@ def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_co
     """The model's 2D texture pixels are given back once uploaded (the default); frames equal a
     build that keeps them, a frame larger than the offscreen buffer (robosuite makes a new
     context, which uploads tex_data) too, and restoring reads the exact bytes back. The build
-    also frees MuJoCo's spec of the compiled XML (glovla.sim.memory)."""
+    also frees MuJoCo's spec of the compiled XML and fits the render buffers to the camera size
+    and a 1 px shadow map (glovla.sim.memory): frames equal robosuite's buffers', also after a
+    light starts casting shadows (the context is made again with the full map)."""
     import mujoco
 
     from glovla.scenes import simulator
     from glovla.sim.textures import TEXTURE_2D
 
-    with simulator(SimConfig(image_size=64, release_texture_pixels=False)) as keep:
+    with simulator(SimConfig(image_size=64, release_texture_pixels=False, fit_render_buffers=False)) as keep:
         for s in (keep, sim):
             s.reset("butter", 1, scene="hard-03")
         with pytest.raises(mujoco.FatalError, match="No XML model loaded"):  # SimConfig.keep_last_xml
@@ -295,6 +297,19 @@ def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_co
         r.restore_texture_pixels()
         assert r.released == ()
         np.testing.assert_array_equal(m.tex_data, kept.tex_data)  # byte for byte as built
+        # fitted buffers: a 1 px shadow map while no light casts shadows (the framebuffer grew above)
+        assert keep.renderer.ctx.con.shadowSize == 4096 and r.ctx.con.shadowSize == 1
+        assert not m.light_castshadow.any() and r.shadow_size == 4096 and r.contexts_remade == 0
+        unlit = sim.observe(pixels=True)["image"]
+        for s in (sim, keep):
+            s.raw_env.env.sim.model._model.light_castshadow[:] = True
+        shadowed = sim.observe(pixels=True)
+        assert r.contexts_remade == 1 and r.ctx.con.shadowSize == 4096
+        assert (shadowed["image"] != unlit).any()  # the shadows are drawn
+        for key in ("image", "wrist_image"):
+            np.testing.assert_array_equal(shadowed[key], keep.observe(pixels=True)[key], err_msg=key)
+        for s in (sim, keep):
+            s.raw_env.env.sim.model._model.light_castshadow[:] = False  # as the next test expects
 
 
 @pytest.mark.sim

@@ -16,6 +16,7 @@ Example::
 from __future__ import annotations
 
 import atexit
+import contextlib
 import math
 import weakref
 import zlib
@@ -32,12 +33,12 @@ from glovla.sim.bodies import BodyBox
 from glovla.sim.lean_control import LeanArmControl
 from glovla.sim.lean_control import unsupported as unsupported_lean
 from glovla.sim.libero_setup import libero_path, setup_libero
-from glovla.sim.memory import free_last_xml, trim_heap
+from glovla.sim.memory import fit_render_buffers, free_last_xml, trim_heap
 from glovla.sim.render import DEFAULT_PROFILE, FrameRenderer
 from glovla.sim.render import profile as render_profile
 from glovla.sim.scene import BuiltScene, SceneBuilder, is_clean
 from glovla.sim.tasks import TaskSpec, get_task
-from glovla.sim.textures import default_cache_dir, texture_cap
+from glovla.sim.textures import cap_textures_in_xml, default_cache_dir
 
 
 class InvalidActionError(ValueError):
@@ -100,6 +101,11 @@ class SimConfig:
             (:meth:`glovla.sim.render.FrameRenderer.release_texture_pixels`: read back from the
             context whenever a new one needs them; frames unchanged): 89-156 MiB less per
             worker on this suite's scenes (``benchmarks/worker_memory.py``).
+        fit_render_buffers: size the render context's offscreen framebuffer to ``image_size``
+            (grown when a larger frame is drawn) and its shadow map to 1 px while no light casts
+            shadows (full size as soon as one does), instead of LIBERO's 640 x 480 and 4096 px:
+            the same frames, ~108 MiB less on a hard scene (:func:`glovla.sim.memory.fit_render_buffers`).
+            The ``reference`` profile always keeps robosuite's buffers.
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
             between model compiles; process-wide, set at each build), MiB; ``None`` leaves
             MuJoCo's own setting (500 MiB unless changed). It trades memory for build time: over
@@ -123,6 +129,7 @@ class SimConfig:
     duplicate_forward: bool = False
     lean_control: bool = True
     release_texture_pixels: bool = True
+    fit_render_buffers: bool = True
     asset_cache_mb: int | None = K.SIM_ASSET_CACHE_MB
     keep_last_xml: bool = False
 
@@ -201,6 +208,29 @@ def _write_bddl(text: str, name: str, folder: str = "tasks") -> str:
         with atomic_path(out) as tmp:
             Path(tmp).write_text(text, encoding="utf-8")
     return str(out)
+
+
+@contextlib.contextmanager
+def _compile_hook(xml_fn: Callable[[str], str], model_fn: Callable[[object], None]):
+    """While active, robosuite compiles every model from ``xml_fn(xml)`` and hands the new
+    ``MjSim`` to ``model_fn`` before anything else sees it. robosuite compiles the XML in
+    ``MjSim.from_xml_string`` during the environment's constructor, before its own XML hook can
+    be set, and makes the render context right after; so the hook is this scoped replacement of
+    that class method (one process builds one environment at a time)."""
+    from robosuite.utils.binding_utils import MjSim
+
+    original = MjSim.__dict__["from_xml_string"]
+
+    def from_xml_string(cls, xml):
+        mjsim = original.__func__(cls, xml_fn(xml))
+        model_fn(mjsim)
+        return mjsim
+
+    MjSim.from_xml_string = classmethod(from_xml_string)
+    try:
+        yield
+    finally:
+        MjSim.from_xml_string = original
 
 
 def _write_scene_bddl(scene, source_path: str) -> str:
@@ -317,8 +347,18 @@ class LiberoSim:
             import mujoco
 
             mujoco.mj_setCacheCapacity(mujoco.mj_getCache(), int(self.config.asset_cache_mb) << 20)
-        cap = render_profile(self.config.render_profile).max_texture_px
-        with texture_cap(cap, default_cache_dir()):  # the profile's texture size (glovla.sim.textures)
+        prof = render_profile(self.config.render_profile)
+        cap, fit = prof.max_texture_px, self.config.fit_render_buffers and prof != render_profile("reference")
+        shadow = []  # the full shadow map size, if fit_render_buffers made it small
+
+        def xml_fn(xml: str) -> str:  # the profile's texture size (glovla.sim.textures)
+            return xml if cap is None else cap_textures_in_xml(xml, cap, default_cache_dir())
+
+        def model_fn(mjsim) -> None:  # before robosuite makes the render context (glovla.sim.memory)
+            if fit:
+                shadow.append(fit_render_buffers(mjsim.model._model, size))
+
+        with _compile_hook(xml_fn, model_fn):
             self._env = OffScreenRenderEnv(
                 bddl_file_name=bddl,
                 camera_heights=size,
@@ -342,7 +382,8 @@ class LiberoSim:
         if self.lean_control_off is None:
             LeanArmControl.install(inner, split=not (self.config.robosuite_observables
                                                      or self.config.duplicate_forward))
-        self._renderer = FrameRenderer(inner.sim, self.config.render_profile)
+        self._renderer = FrameRenderer(inner.sim, self.config.render_profile,
+                                       shadow_size=shadow[-1] if shadow else None)
         self._boxes = {name: BodyBox(inner.sim.model, body) for name, body in inner.obj_body_id.items()}
         self._basket_box = self._boxes[task.basket_name]
         goal = {atom[1]: atom for atom in inner.parsed_problem["goal_state"] if len(atom) == 3}
@@ -641,7 +682,7 @@ class LiberoSim:
     def _rgb_depth(self, camera: str, size: int) -> tuple[np.ndarray, np.ndarray]:
         """One robosuite render: RGB (S, S, 3) uint8 rows bottom-up, z-depth (S, S) m rows top-down."""
         msim = self.raw_env.env.sim
-        self.renderer.ctx.gl_ctx.make_current()
+        self.renderer.make_current()
         rgb, depth = msim.render(size, size, camera_name=camera, depth=True)
         self.renders += 1
         model = msim.model._model

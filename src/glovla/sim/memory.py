@@ -1,4 +1,16 @@
-"""What a simulator process gives back after a scene build: the compiler's spec, freed heap.
+"""What a simulator process keeps after a scene build: render buffers sized to need, no compiler
+spec, no freed heap.
+
+:func:`fit_render_buffers` runs on the compiled model before robosuite makes its render context
+(``SimConfig.fit_render_buffers``). MuJoCo sizes a context's offscreen framebuffer from
+``vis.global_.offwidth/offheight`` (LIBERO's models: 640 x 480, 4 samples) and its shadow map from
+``vis.quality.shadowsize`` (4096 px, a 64 MiB depth texture) even when no light casts shadows,
+which none of LIBERO-Object's does. The framebuffer is set to the camera size (robosuite grows it
+when a larger frame is asked for) and the shadow map to 1 px while no light casts shadows;
+:class:`glovla.sim.render.FrameRenderer` makes a context with the full map before drawing as soon
+as one does (LIBERO-Plus's light variants switch shadows on). Frames are the same either way
+(``tests/sim/test_render.py``); a hard scene's worker ~108 MiB smaller (ad hoc, butter hard-03:
+45 MiB the framebuffer, 63 MiB the shadow map).
 
 Two process-wide calls that :meth:`glovla.sim.env.LiberoSim._build` makes once the model is
 compiled and its render context made:
@@ -16,6 +28,28 @@ import ctypes
 import functools
 import glob
 import os
+
+import numpy as np
+
+#: the shadow map, px, of a model none of whose lights casts shadows (MuJoCo allocates one anyway)
+SHADOWLESS_MAP_PX = 1
+
+
+def fit_render_buffers(model, image_px: int) -> int | None:
+    """Size the buffers of the render context about to be made for ``model`` (an ``mjModel``) to
+    what is drawn: the offscreen framebuffer ``image_px`` square (not larger than the model's),
+    and the shadow map :data:`SHADOWLESS_MAP_PX` if no light casts shadows.
+
+    Returns the shadow map size to make a context with once a light casts shadows (``None``:
+    the model's map was left as it was).
+    """
+    g = model.vis.global_
+    g.offwidth, g.offheight = min(int(g.offwidth), int(image_px)), min(int(g.offheight), int(image_px))
+    q = model.vis.quality
+    if model.nlight and bool(np.any(model.light_castshadow)) or int(q.shadowsize) <= SHADOWLESS_MAP_PX:
+        return None
+    full, q.shadowsize = int(q.shadowsize), SHADOWLESS_MAP_PX
+    return full
 
 
 @functools.cache

@@ -165,9 +165,14 @@ class FrameRenderer:
     Args:
         mjsim: the robosuite ``MjSim`` whose ``_render_context_offscreen`` exists.
         render_profile: a :class:`RenderProfile` or its name in :data:`PROFILES`.
+        shadow_size: the shadow map, px, that the context was made without (its model's
+            ``vis.quality.shadowsize`` was set small because no light cast shadows,
+            :func:`glovla.sim.memory.fit_render_buffers`); the first draw after a light starts
+            casting shadows makes a context with it. ``None``: the context's map is the model's.
     """
 
-    def __init__(self, mjsim, render_profile: RenderProfile | str = DEFAULT_PROFILE):
+    def __init__(self, mjsim, render_profile: RenderProfile | str = DEFAULT_PROFILE,
+                 shadow_size: int | None = None):
         import mujoco
 
         self._mj = mujoco
@@ -183,6 +188,8 @@ class FrameRenderer:
         self.lod = None  # what the profile's coarse meshes replaced (glovla.sim.meshes), if any
         self.released: tuple[int, ...] = ()  # 2D textures whose model pixels are given back
         self.closed = False  # set by close(): the simulator was closed or rebuilt
+        self.shadow_size = shadow_size  # the shadow map (px) to draw with once a light casts shadows
+        self.contexts_remade = 0  # render contexts made again for a shadow map (make_current)
         self.released_bytes = 0  # bytes of tex_data handed back to the OS by the last release
         self._attach()
         if self.profile.linear_textures:
@@ -352,16 +359,39 @@ class FrameRenderer:
             ctx.gl_ctx.make_current()
             ctx.con.free()
 
-    def _current(self) -> None:
+    def make_current(self) -> None:
         """Use robosuite's current offscreen context, made current: each robosuite context owns a
         GL context, and with several simulators in one process the one drawn into must be current
-        (robosuite's own render assumes it is)."""
+        (robosuite's own render assumes it is). Call it before drawing through robosuite directly.
+        A context made with a small shadow map is made again with the full one once a light of
+        the model casts shadows."""
         if self.closed:
             raise RuntimeError("this renderer's simulator was closed or rebuilt (a reset into another "
                                "task or scene); take sim.renderer again after the reset")
         if self.sim._render_context_offscreen is not self.ctx:  # robosuite made a new context
             self._attach()
         self.ctx.gl_ctx.make_current()
+        if (self.shadow_size is not None and self.ctx.con.shadowSize < self.shadow_size
+                and self.model.nlight and self.model.light_castshadow.any()):
+            self.model.vis.quality.shadowsize = self.shadow_size
+            self._remake_context()
+
+    def _remake_context(self) -> None:
+        """Make the context again from the model's settings, with the textures' pixels and the
+        profile's coarse meshes as the old one had them."""
+        released = bool(self.released)
+        self.restore_texture_pixels()  # a new MjrContext uploads tex_data
+        ctx = self.ctx
+        ctx.gl_ctx.make_current()
+        ctx.con.free()
+        ctx._set_mujoco_context_and_buffers()
+        self.contexts_remade += 1
+        if self.profile.mesh_cell_m is not None:  # a new context holds the model's own meshes
+            from glovla.sim.meshes import upload_coarse_meshes
+
+            self.lod = upload_coarse_meshes(self.model, ctx.con, self.profile.mesh_cell_m, LOD_MIN_FACES)
+        if released:
+            self.release_texture_pixels()
 
     def _scene(self, camera: str, width: int, height: int) -> int:
         """Update the context's scene for ``camera`` into a ``width`` x ``height`` buffer (grown
@@ -381,7 +411,7 @@ class FrameRenderer:
         profile's culling (a geom outside the frustum colours no pixel, so the labels are the same;
         ``tests/sim/test_render.py`` compares them)."""
         height = width if height is None else height
-        self._current()
+        self.make_current()
         if self.profile == PROFILES["reference"] or not self.profile.cull:
             return self.sim.render(width, height, camera_name=camera, segmentation=True)
         mj, ctx = self._mj, self.ctx
@@ -410,7 +440,7 @@ class FrameRenderer:
     def render(self, camera: str, width: int, height: int | None = None) -> np.ndarray:
         """One RGB frame from ``camera``, (H, W, 3) uint8, rows bottom-up as MuJoCo reads them."""
         height = width if height is None else height
-        self._current()
+        self.make_current()
         self.frames += 1
         if self.profile == PROFILES["reference"]:
             return self.sim.render(width, height, camera_name=camera)

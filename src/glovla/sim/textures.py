@@ -27,7 +27,6 @@ from the GL context whenever a new context would need them.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import os
 import re
@@ -118,29 +117,6 @@ def cap_textures_in_xml(xml: str, max_px: int, cache_dir: str | Path) -> str:
         return _FILE_ATTR.sub(lambda f: f'file="{capped_texture(f.group(1), max_px, cache_dir)}"', text)
 
     return _TEXTURE_TAG.sub(tag, xml)
-
-
-@contextlib.contextmanager
-def texture_cap(max_px: int | None, cache_dir: str | Path):
-    """While active, robosuite builds every model with its textures within ``max_px``
-    (``None``: unchanged). robosuite compiles the XML in ``MjSim.from_xml_string`` during the
-    environment's constructor, before its own XML hook can be set, so the hook is this scoped
-    replacement of that class method (one process builds one environment at a time)."""
-    if max_px is None:
-        yield
-        return
-    from robosuite.utils.binding_utils import MjSim
-
-    original = MjSim.__dict__["from_xml_string"]
-
-    def from_xml_string(cls, xml):
-        return original.__func__(cls, cap_textures_in_xml(xml, max_px, cache_dir))
-
-    MjSim.from_xml_string = classmethod(from_xml_string)
-    try:
-        yield
-    finally:
-        MjSim.from_xml_string = original
 
 
 def default_cache_dir() -> str:
