@@ -242,6 +242,11 @@ def test_the_lod_profile_draws_coarse_meshes_and_leaves_the_physics_model_alone(
         obs = lod.reset("milk", 0)
         img = lod.observe(pixels=True)
         stats = lod.renderer.lod
+        cam = lod.config.agentview_camera
+        small = lod.renderer.render(cam, 64)
+        lod.renderer.render(cam, 96)  # outgrows the buffer: a new context, coarse meshes again
+        assert lod.renderer.contexts_remade == 1 and lod.renderer.ctx.con.offWidth == 96
+        np.testing.assert_array_equal(lod.renderer.render(cam, 64), small)
         m = lod.raw_env.env.sim.model._model  # after the upload: the meshes the faithful model has
         for name in ("mesh_face", "mesh_facenum", "mesh_facenormal", "mesh_facetexcoord", "mesh_vert"):
             np.testing.assert_array_equal(getattr(m, name), getattr(ref, name), err_msg=name)
@@ -292,19 +297,19 @@ def test_released_texture_pixels_leave_frames_alone_and_come_back_from_the_gl_co
         big = r.ctx.con.offWidth + 16  # a new MjrContext: the pixels are read back first
         np.testing.assert_array_equal(sim.render(sim.config.agentview_camera, big),
                                       keep.render(keep.config.agentview_camera, big))
-        assert r.ctx.con.offWidth == big and r.released  # released again in the new context
+        assert r.ctx.con.offWidth == big and r.released and r.contexts_remade == 1  # released again
         np.testing.assert_array_equal(sim.observe(pixels=True)["image"], keep.observe(pixels=True)["image"])
         r.restore_texture_pixels()
         assert r.released == ()
         np.testing.assert_array_equal(m.tex_data, kept.tex_data)  # byte for byte as built
         # fitted buffers: a 1 px shadow map while no light casts shadows (the framebuffer grew above)
         assert keep.renderer.ctx.con.shadowSize == 4096 and r.ctx.con.shadowSize == 1
-        assert not m.light_castshadow.any() and r.shadow_size == 4096 and r.contexts_remade == 0
+        assert not m.light_castshadow.any() and r.shadow_size == 4096 and r.contexts_remade == 1
         unlit = sim.observe(pixels=True)["image"]
         for s in (sim, keep):
             s.raw_env.env.sim.model._model.light_castshadow[:] = True
         shadowed = sim.observe(pixels=True)
-        assert r.contexts_remade == 1 and r.ctx.con.shadowSize == 4096
+        assert r.contexts_remade == 2 and r.ctx.con.shadowSize == 4096
         assert (shadowed["image"] != unlit).any()  # the shadows are drawn
         for key in ("image", "wrist_image"):
             np.testing.assert_array_equal(shadowed[key], keep.observe(pixels=True)[key], err_msg=key)

@@ -189,7 +189,7 @@ class FrameRenderer:
         self.released: tuple[int, ...] = ()  # 2D textures whose model pixels are given back
         self.closed = False  # set by close(): the simulator was closed or rebuilt
         self.shadow_size = shadow_size  # the shadow map (px) to draw with once a light casts shadows
-        self.contexts_remade = 0  # render contexts made again for a shadow map (make_current)
+        self.contexts_remade = 0  # render contexts made again (a larger frame, a shadow map)
         self.released_bytes = 0  # bytes of tex_data handed back to the OS by the last release
         self._attach()
         if self.profile.linear_textures:
@@ -214,11 +214,33 @@ class FrameRenderer:
             ctx.con.free()
             ctx._set_mujoco_context_and_buffers()
         self.ctx = ctx
+        self._wrap_growth(ctx)
         if self.profile.mesh_cell_m is not None:  # a new context holds the model's own meshes
-            from glovla.sim.meshes import upload_coarse_meshes
+            self._upload_coarse_meshes()
 
-            ctx.gl_ctx.make_current()
-            self.lod = upload_coarse_meshes(self.model, ctx.con, self.profile.mesh_cell_m, LOD_MIN_FACES)
+    def _upload_coarse_meshes(self) -> None:
+        from glovla.sim.meshes import upload_coarse_meshes
+
+        self.ctx.gl_ctx.make_current()
+        self.lod = upload_coarse_meshes(self.model, self.ctx.con, self.profile.mesh_cell_m, LOD_MIN_FACES)
+
+    def _wrap_growth(self, ctx) -> None:
+        """Route robosuite's ``update_offscreen_size`` (a new ``MjrContext`` for a frame larger than
+        the offscreen buffer) through :meth:`_remake_context`, once per context."""
+        import weakref
+
+        if "update_offscreen_size" in vars(ctx):
+            return
+        grow = type(ctx).update_offscreen_size
+        owner, context = weakref.ref(self), weakref.ref(ctx)  # no reference cycles
+
+        def update_offscreen_size(width, height):
+            me, c = owner(), context()
+            if me is None or me.ctx is not c or (width == c.con.offWidth and height == c.con.offHeight):
+                return grow(c, width, height)
+            me._remake_context(lambda: grow(c, width, height))
+
+        ctx.update_offscreen_size = update_offscreen_size
 
     def _linear_textures(self) -> None:
         """Mark every texture linear and upload them again (a context made later uploads them so)."""
@@ -281,8 +303,9 @@ class FrameRenderer:
         ``mjr_makeContext`` has uploaded every texture into the GL context, and drawing reads only
         that copy: ``model.tex_data`` is read again only when a new ``MjrContext`` uploads it,
         which robosuite's ``update_offscreen_size`` makes when a frame outgrows the offscreen
-        buffer. This renderer wraps that method: the pixels are read back from the current context
-        first (level 0, byte for byte as uploaded) and released again after. On this suite's
+        buffer (and :meth:`make_current` for a shadow map). Every such re-creation goes through
+        :meth:`_remake_context`: the pixels are read back from the current context first (level
+        0, byte for byte as uploaded) and released again after. On this suite's
         scenes the release is 89 MiB (a clean scene) to 124-156 MiB (hard ones) of a worker's memory
         (``benchmarks/worker_memory.py``, ``docs/results/rendering/memory/``).
 
@@ -291,8 +314,6 @@ class FrameRenderer:
         whole before uploading it (:meth:`upload_textures`), as :mod:`glovla.randomization` and
         the LIBERO-Plus scenes do. Cube and skybox textures are kept.
         """
-        import weakref
-
         from glovla.sim.textures import TEXTURE_2D, release_pages
 
         m, con = self.model, self.ctx.con
@@ -303,20 +324,6 @@ class FrameRenderer:
             adr, size = int(m.tex_adr[t]), int(m.tex_width[t] * m.tex_height[t] * m.tex_nchannel[t])
             total += release_pages(m.tex_data[adr:adr + size])
         self.released, self.released_bytes = ids, total
-        ctx = self.ctx
-        if ids and "update_offscreen_size" not in vars(ctx):  # wrap robosuite's context re-creation once
-            grow_context = type(ctx).update_offscreen_size
-            owner, context = weakref.ref(self), weakref.ref(ctx)  # no reference cycles
-
-            def update_offscreen_size(width, height):
-                me, c = owner(), context()
-                if me is None or not me.released or (width == c.con.offWidth and height == c.con.offHeight):
-                    return grow_context(c, width, height)
-                me.restore_texture_pixels()  # the new MjrContext uploads tex_data
-                grow_context(c, width, height)
-                me.release_texture_pixels()
-
-            ctx.update_offscreen_size = update_offscreen_size
         return total
 
     def restore_texture_pixels(self) -> None:
@@ -376,20 +383,21 @@ class FrameRenderer:
             self.model.vis.quality.shadowsize = self.shadow_size
             self._remake_context()
 
-    def _remake_context(self) -> None:
-        """Make the context again from the model's settings, with the textures' pixels and the
-        profile's coarse meshes as the old one had them."""
+    def _remake_context(self, make=None) -> None:
+        """Make the context again (``make()``, default: from the model's settings as they are), with
+        the textures' pixels and the profile's coarse meshes as the old one had them."""
         released = bool(self.released)
         self.restore_texture_pixels()  # a new MjrContext uploads tex_data
         ctx = self.ctx
         ctx.gl_ctx.make_current()
-        ctx.con.free()
-        ctx._set_mujoco_context_and_buffers()
+        if make is None:
+            ctx.con.free()
+            ctx._set_mujoco_context_and_buffers()
+        else:
+            make()
         self.contexts_remade += 1
         if self.profile.mesh_cell_m is not None:  # a new context holds the model's own meshes
-            from glovla.sim.meshes import upload_coarse_meshes
-
-            self.lod = upload_coarse_meshes(self.model, ctx.con, self.profile.mesh_cell_m, LOD_MIN_FACES)
+            self._upload_coarse_meshes()
         if released:
             self.release_texture_pixels()
 
