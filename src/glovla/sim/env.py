@@ -104,16 +104,18 @@ class SimConfig:
         fit_render_buffers: size the render context's offscreen framebuffer to ``image_size``
             (grown when a larger frame is drawn) and its shadow map to 1 px while no light casts
             shadows (full size as soon as one does), instead of LIBERO's 640 x 480 and 4096 px:
-            the same frames, ~108 MiB less on a hard scene (:func:`glovla.sim.memory.fit_render_buffers`).
+            the same frames, 37-82 MiB less per worker (``benchmarks/worker_memory.py
+            --no-fit-render-buffers``; :func:`glovla.sim.memory.fit_render_buffers`).
             The ``reference`` profile always keeps robosuite's buffers.
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
             between model compiles; process-wide, set at each build), MiB; ``None`` leaves
             MuJoCo's own setting (500 MiB unless changed). It trades memory for build time: over
             11 builds of clean, visual-shift and hard scenes (``benchmarks/worker_memory.py``,
-            texture pixels released, the last XML's spec freed) 500 MiB held a worker at
-            1330-1801 MiB, 256 (the default, :data:`glovla.constants.SIM_ASSET_CACHE_MB`) at
-            1319-1562 MiB with builds as fast, 0 at 1082-1301 MiB with each later build ~1.5 s
-            dearer (the compile parses every mesh file again).
+            texture pixels released, the last XML's spec freed, before the fitted render buffers)
+            500 MiB held a worker at 1330-1801 MiB, 256 (the default,
+            :data:`glovla.constants.SIM_ASSET_CACHE_MB`) at 1319-1562 MiB with builds as fast, 0
+            at 1082-1301 MiB with each later build ~1.5 s dearer (the compile parses every mesh
+            file again). With everything since: 256 -> 1209-1472 MiB, 0 -> 971-1213 MiB.
         keep_last_xml: keep the spec MuJoCo holds of the last XML it compiled, which only
             ``mj_saveLastXML`` reads (robosuite's ``MjModel.get_xml()``). Off by default: it is
             freed after each build (:func:`glovla.sim.memory.free_last_xml`), 200-270 MiB of a

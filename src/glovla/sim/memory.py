@@ -9,8 +9,9 @@ which none of LIBERO-Object's does. The framebuffer is set to the camera size (r
 when a larger frame is asked for) and the shadow map to 1 px while no light casts shadows;
 :class:`glovla.sim.render.FrameRenderer` makes a context with the full map before drawing as soon
 as one does (LIBERO-Plus's light variants switch shadows on). Frames are the same either way
-(``tests/sim/test_render.py``); a hard scene's worker ~108 MiB smaller (ad hoc, butter hard-03:
-45 MiB the framebuffer, 63 MiB the shadow map).
+(``tests/sim/test_render.py``); a worker 37-82 MiB smaller over ``benchmarks/worker_memory.py``'s
+builds (ad hoc, one butter hard-03 build made again each way: 45 MiB the framebuffer, 63 MiB the
+shadow map).
 
 Two process-wide calls that :meth:`glovla.sim.env.LiberoSim._build` makes once the model is
 compiled and its render context made:
