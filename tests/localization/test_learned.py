@@ -107,33 +107,6 @@ def test_learned_specs(tmp_path):
         loc.class_index("ketchup_1")
 
 
-def test_the_basket_is_estimated_once_per_episode_and_the_target_every_time(tmp_path, monkeypatch):
-    """The arm and the carried object hide the basket later in an episode: its first estimate stands."""
-    save_checkpoint(tmp_path / "ck", build_model(2, 8), _meta(["alphabet_soup", "basket"]))
-    loc = make_localizer(f"learned:{tmp_path / 'ck'}")
-    seen = iter([
-        ([[0.1, 0.0, 0.9], [0.0, 0.3, 0.9]], [0.9, 0.8]),
-        ([[0.2, 0.0, 1.0], [0.0, 0.1, 0.9]], [0.7, 0.2]),  # the basket occluded: a worse guess
-        ([[0.3, 0.1, 0.9], [0.0, -0.2, 0.9]], [0.6, 0.9]),  # a new episode's basket
-    ])
-
-    def estimate(sim):
-        centers, conf = next(seen)
-        return np.array(centers), np.array(conf), np.zeros((2, 2))
-
-    monkeypatch.setattr(loc, "estimate", estimate)
-    loc.reset(None, 0)
-    first, second = loc.localize({}, None), loc.localize({}, None)
-    np.testing.assert_array_equal(first.basket_center, [0.0, 0.3, 0.9])
-    np.testing.assert_array_equal(second.basket_center, [0.0, 0.3, 0.9])  # kept
-    np.testing.assert_array_equal(second.object_center, [0.2, 0.0, 1.0])  # followed
-    assert first.confidence == 0.8 and second.confidence == 0.7  # the lower of target and kept basket
-    loc.reset(None, 1)
-    third = loc.localize({}, None)
-    np.testing.assert_array_equal(third.basket_center, [0.0, -0.2, 0.9])
-    assert third.confidence == 0.6
-
-
 def test_categories_and_the_error_table():
     assert category("alphabet_soup_1") == "alphabet_soup" and category("basket_12") == "basket"
     assert category("milk") == "milk"

@@ -29,15 +29,14 @@ same ray; if the height-lifted point lies more than :data:`DEPTH_GAP_M` behind t
 object here is that deep - the height is wrong, and the center is taken on the ray
 :data:`BEHIND_SURFACE_M` behind the surface instead. One more render (the depth) per estimate.
 
-**When it localizes**: the target every 8 control steps (one policy chunk), like the ``depth``
-localizer, and for the same reason: the grasp guard ("object lifted", Eq. 11) and the
-transport's drop check read the object's center, so the estimate must follow the object into
-the hand. Its training frames therefore show the arm everywhere an episode takes it (see
-:mod:`glovla.localization.frames`). The basket once per episode, at its first estimate: it does
-not move, and later the arm and the carried object stand between it and the camera (with a
-basket re-estimated every chunk, ketchup failed 10 of 10 clean episodes in place, its basket
-3.1 cm off at the transport handoff, against 0.30 cm median at an episode's start). One extra
-agentview render per estimate.
+**When it localizes**: every 8 control steps (one policy chunk), like the ``depth`` localizer,
+and for the same reason: the grasp guard ("object lifted", Eq. 11) and the transport's drop check
+read the object's center, so the estimate must follow the object into the hand. Its training
+frames therefore show the arm everywhere an episode takes it (see
+:mod:`glovla.localization.frames`). The basket is estimated as often, though the carrying arm
+hides part of it: it does not stay put (a carried bottle pushes it, 5-27 cm in ketchup and salad
+dressing episodes), and an estimate kept from the episode's start did no better
+(``docs/results/localization/learned/``). One extra agentview render per estimate.
 
 Trained by ``glovla localizer train`` (:mod:`glovla.localization.train`) on frames of clean
 LIBERO-Object scenes with perturbed layouts and the randomized look (:mod:`glovla.localization.frames`),
@@ -259,7 +258,6 @@ class LearnedLocalizer:
         self.spec = "learned" if path is None else f"learned:{path}"
         self.model, self.cfg = load_checkpoint(self.path)
         self.classes = [str(c) for c in self.cfg["classes"]]
-        self._basket = None  # set by the first localize() after reset()
 
     @classmethod
     def from_spec(cls, spec: str) -> "LearnedLocalizer":
@@ -269,7 +267,7 @@ class LearnedLocalizer:
         return cls(path)
 
     def reset(self, sim, seed: int) -> None:
-        self._basket = None  # (center (3,) m, confidence) of the episode's first estimate
+        pass
 
     def class_index(self, object_name: str) -> int:
         cat = category(object_name)
@@ -291,12 +289,8 @@ class LearnedLocalizer:
         return centers, conf[0, idx], uv[0, idx]
 
     def localize(self, obs: dict, sim) -> Estimate:
-        """The target as it is now; the basket as the episode's first estimate saw it."""
         centers, conf, _ = self.estimate(sim)
         if not np.all(np.isfinite(centers)):
             raise LocalizerCheckpointError(f"learned localizer {self.path}: a viewing ray parallel to the floor "
                                            f"(camera {self.cfg['camera']!r} cannot see the floor?)")
-        if self._basket is None:
-            self._basket = (centers[1].copy(), float(conf[1]))
-        basket, basket_conf = self._basket
-        return Estimate(centers[0], basket, min(float(conf[0]), basket_conf))
+        return Estimate(centers[0], centers[1], float(conf.min()))
