@@ -63,7 +63,7 @@ def main() -> None:
                        release_texture_pixels=not args.keep_texture_pixels, keep_last_xml=args.keep_last_xml,
                        fit_render_buffers=not args.no_fit_render_buffers)
     print(f"start (torch imported): {rss_mb():.0f} MiB resident; render profile {args.render_profile}; "
-          f"asset cache {'MuJoCo default' if config.asset_cache_mb is None else config.asset_cache_mb} MiB; "
+          f"asset cache {'MuJoCo default' if config.asset_cache_mb is None else f'{config.asset_cache_mb} MiB'}; "
           f"texture pixels {'kept' if args.keep_texture_pixels else 'released once uploaded'}; last XML spec "
           f"{'kept' if args.keep_last_xml else 'freed after each build'}; render buffers "
           f"{'as LIBERO makes them' if args.no_fit_render_buffers else 'fitted'}")

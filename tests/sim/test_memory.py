@@ -54,6 +54,6 @@ def test_free_last_xml_gives_back_the_memory_of_the_parsed_model():
     assert freed > 3 * n * 4, f"only {freed} bytes freed"
 
 
-def test_the_build_frees_the_spec_unless_asked_to_keep_it():
+def test_the_spec_is_freed_by_default_and_kept_on_request():
     assert SimConfig().keep_last_xml is False
     assert SimConfig(keep_last_xml=True).keep_last_xml is True

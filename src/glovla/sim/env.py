@@ -104,7 +104,7 @@ class SimConfig:
         fit_render_buffers: size the render context's offscreen framebuffer to ``image_size``
             (grown when a larger frame is drawn) and its shadow map to 1 px while no light casts
             shadows (full size as soon as one does), instead of LIBERO's 640 x 480 and 4096 px:
-            the same frames, 37-82 MiB less per worker (``benchmarks/worker_memory.py
+            the same frames, 23-82 MiB less per worker (``benchmarks/worker_memory.py
             --no-fit-render-buffers``; :func:`glovla.sim.memory.fit_render_buffers`).
             The ``reference`` profile always keeps robosuite's buffers.
         asset_cache_mb: capacity of MuJoCo's asset cache (decoded meshes and textures kept
@@ -118,7 +118,7 @@ class SimConfig:
             file again). With everything since: 256 -> 1209-1472 MiB, 0 -> 971-1213 MiB.
         keep_last_xml: keep the spec MuJoCo holds of the last XML it compiled, which only
             ``mj_saveLastXML`` reads (robosuite's ``MjModel.get_xml()``). Off by default: it is
-            freed after each build (:func:`glovla.sim.memory.free_last_xml`), 200-270 MiB of a
+            freed after each build (:func:`glovla.sim.memory.free_last_xml`), 165-300 MiB of a
             worker's memory (``benchmarks/worker_memory.py --keep-last-xml``); set it to call
             ``get_xml()`` on the raw environment.
     """
@@ -351,14 +351,15 @@ class LiberoSim:
             mujoco.mj_setCacheCapacity(mujoco.mj_getCache(), int(self.config.asset_cache_mb) << 20)
         prof = render_profile(self.config.render_profile)
         cap, fit = prof.max_texture_px, self.config.fit_render_buffers and prof != render_profile("reference")
-        shadow = []  # the full shadow map size, if fit_render_buffers made it small
+        full_shadow = None  # the model's shadow map size, px, if fit_render_buffers made it small
 
         def xml_fn(xml: str) -> str:  # the profile's texture size (glovla.sim.textures)
             return xml if cap is None else cap_textures_in_xml(xml, cap, default_cache_dir())
 
         def model_fn(mjsim) -> None:  # before robosuite makes the render context (glovla.sim.memory)
+            nonlocal full_shadow
             if fit:
-                shadow.append(fit_render_buffers(mjsim.model._model, size))
+                full_shadow = fit_render_buffers(mjsim.model._model, size)
 
         with _compile_hook(xml_fn, model_fn):
             self._env = OffScreenRenderEnv(
@@ -384,8 +385,7 @@ class LiberoSim:
         if self.lean_control_off is None:
             LeanArmControl.install(inner, split=not (self.config.robosuite_observables
                                                      or self.config.duplicate_forward))
-        self._renderer = FrameRenderer(inner.sim, self.config.render_profile,
-                                       shadow_size=shadow[-1] if shadow else None)
+        self._renderer = FrameRenderer(inner.sim, self.config.render_profile, shadow_size=full_shadow)
         self._boxes = {name: BodyBox(inner.sim.model, body) for name, body in inner.obj_body_id.items()}
         self._basket_box = self._boxes[task.basket_name]
         goal = {atom[1]: atom for atom in inner.parsed_problem["goal_state"] if len(atom) == 3}

@@ -9,7 +9,7 @@ which none of LIBERO-Object's does. The framebuffer is set to the camera size (r
 when a larger frame is asked for) and the shadow map to 1 px while no light casts shadows;
 :class:`glovla.sim.render.FrameRenderer` makes a context with the full map before drawing as soon
 as one does (LIBERO-Plus's light variants switch shadows on). Frames are the same either way
-(``tests/sim/test_render.py``); a worker 37-82 MiB smaller over ``benchmarks/worker_memory.py``'s
+(``tests/sim/test_render.py``); a worker 23-82 MiB smaller over ``benchmarks/worker_memory.py``'s
 builds (ad hoc, one butter hard-03 build made again each way: 45 MiB the framebuffer, 63 MiB the
 shadow map).
 
@@ -47,7 +47,7 @@ def fit_render_buffers(model, image_px: int) -> int | None:
     g = model.vis.global_
     g.offwidth, g.offheight = min(int(g.offwidth), int(image_px)), min(int(g.offheight), int(image_px))
     q = model.vis.quality
-    if model.nlight and bool(np.any(model.light_castshadow)) or int(q.shadowsize) <= SHADOWLESS_MAP_PX:
+    if np.any(model.light_castshadow) or int(q.shadowsize) <= SHADOWLESS_MAP_PX:
         return None
     full, q.shadowsize = int(q.shadowsize), SHADOWLESS_MAP_PX
     return full

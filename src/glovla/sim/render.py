@@ -379,7 +379,7 @@ class FrameRenderer:
             self._attach()
         self.ctx.gl_ctx.make_current()
         if (self.shadow_size is not None and self.ctx.con.shadowSize < self.shadow_size
-                and self.model.nlight and self.model.light_castshadow.any()):
+                and self.model.light_castshadow.any()):
             self.model.vis.quality.shadowsize = self.shadow_size
             self._remake_context()
 
