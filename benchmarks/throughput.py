@@ -19,8 +19,9 @@ Both of ours use the default (faithful) rendering profile. Before timing, the re
 first frames are checked to equal ours to within the texture cap's tolerance
 (``glovla.sim.textures``: 2 levels; the reference loop builds LIBERO's textures as shipped). All
 three run in this process (each simulator built before timing), so the ratios compare loops, not
-start-up. Then GloVLA runs through ``glovla.evaluation.protocol.evaluate`` with 1 and with 2 worker
-processes (each builds its own simulator: start-up included) for the speed-up; ``--worker-scenes``
+start-up. Then GloVLA runs through ``glovla.evaluation.protocol.evaluate`` in a fresh process per
+setting (start-up and scene builds included): 1 worker, 2 workers (the evaluating process and one
+spawned one, the default) and 2 spawned workers with the evaluating process only collecting; ``--worker-scenes``
 sets how many scenes that plan spans. Prints ratios; asserts nothing about time. Policies default
 to the shipped small VLAs.
 """
@@ -121,7 +122,7 @@ def main() -> None:
 
     from pathlib import Path
 
-    from glovla.evaluation.protocol import evaluate, plan
+    from glovla.evaluation.protocol import plan
     from glovla.mainjob import shipped_policies
     from glovla.policies.vla.checkpoint import read_config
     from glovla.policies.vla.policy import SmallVLAPolicy
@@ -139,16 +140,41 @@ def main() -> None:
 
         scenes = scene_ids()[:args.worker_scenes]
     jobs = plan([args.task], 1, args.worker_episodes, "glovla", f"ckpt:{ck}", 0, size, scenes=scenes)
+    # each setting in a fresh process, timed from its start, as `glovla eval` would be: imports,
+    # policy loading and cold asset caches are paid by every setting (in this process the first
+    # setting would warm them for the next)
+    settings = (("1 worker", 1, True), ("2 workers", 2, True), ("2 spawned workers", 2, False))
     times = {}
-    for w in (1, 2):
-        with tempfile.TemporaryDirectory() as d:
-            t0 = time.perf_counter()
-            evaluate(jobs, d, workers=w, progress=False)
-            times[w] = time.perf_counter() - t0
-    print(f"GloVLA through evaluate(): {len(jobs)} episodes, 1 worker {times[1]:.1f} s "
-          f"({3600 * len(jobs) / times[1]:.0f} episodes/h), 2 workers {times[2]:.1f} s "
-          f"({3600 * len(jobs) / times[2]:.0f} episodes/h): speed-up {times[1] / times[2]:.2f}x "
-          f"(start-up and scene builds included; {len(scenes)} scenes)")
+    for name, w, parent in settings:
+        times[name] = evaluate_in_fresh_process(jobs, w, parent)
+    one = times["1 worker"]
+    print(f"GloVLA through evaluate(), {len(jobs)} episodes on {len(scenes)} scenes, each setting a fresh "
+          "process (start-up and scene builds included):")
+    for name, w, parent in settings:
+        who = "the evaluating process alone" if w == 1 else ("it + 1 spawned" if parent else
+                                                   "2 spawned, it only collects")
+        print(f"  {name:18s} ({who}): {times[name]:.1f} s, {3600 * len(jobs) / times[name]:.0f} episodes/h, "
+              f"speed-up {one / times[name]:.2f}x")
+
+
+def evaluate_in_fresh_process(jobs: list[dict], workers: int, parent_works: bool) -> float:
+    """Wall seconds of ``evaluate(jobs, workers=..., parent_works=...)`` in a new interpreter,
+    from its launch to its exit (the jobs go through a JSON file)."""
+    import json
+    import subprocess
+    import sys
+
+    with tempfile.TemporaryDirectory() as d:
+        plan_file = f"{d}/jobs.json"
+        with open(plan_file, "w") as f:
+            json.dump(jobs, f)
+        code = ("import json, sys; from glovla.evaluation.protocol import evaluate; "
+                "evaluate(json.load(open(sys.argv[1])), sys.argv[2], workers=int(sys.argv[3]), "
+                "progress=False, parent_works=sys.argv[4] == '1')")
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code, plan_file, f"{d}/out", str(workers),
+                        "1" if parent_works else "0"], check=True)
+        return time.perf_counter() - t0
 
 
 def loops(args, scenes, size, ck, full, grasp, place) -> None:

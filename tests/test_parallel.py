@@ -17,7 +17,10 @@ def test_local_backend_runs_every_job_once():
     jobs = [{"i": i} for i in range(5)]
     out = list(run_jobs(echo_job, jobs, workers=2))
     assert sorted(r["job"]["i"] for r in out) == list(range(5))
-    assert all(r["pid"] != os.getpid() for r in out)  # spawned workers
+    assert os.getpid() in {r["pid"] for r in out} and len({r["pid"] for r in out}) == 2  # this one + 1 spawned
+    out = list(run_jobs(echo_job, jobs, workers=2, parent_works=False))
+    assert sorted(r["job"]["i"] for r in out) == list(range(5))
+    assert all(r["pid"] != os.getpid() for r in out)  # spawned workers only
     assert [r["job"]["i"] for r in run_jobs(echo_job, jobs, workers=1)] == list(range(5))  # in process, in order
 
 
@@ -70,7 +73,22 @@ def test_the_evaluation_plan_costs_hard_scenes_above_medium_above_easy_and_clean
 
 def test_a_dead_worker_is_an_error_not_a_hang():
     with pytest.raises(RuntimeError, match="a worker process died"):
-        list(run_jobs(crash_job, [{"i": i} for i in range(3)], workers=2))
+        list(run_jobs(crash_job, [{"i": i} for i in range(3)], workers=2, parent_works=False))
+    # with this process working too, the spawned worker's death is still the same error
+    with pytest.raises(RuntimeError, match="a worker process died"):
+        list(run_jobs(crash_job, [{"i": i, "spare_pid": os.getpid()} for i in range(4)], workers=2))
+
+
+def test_the_parent_and_the_spawned_workers_share_one_longest_first_queue():
+    """The working parent takes the next batch when it is free, like a spawned worker: with one
+    long batch and many short ones, whoever gets the long one does nothing else, and every
+    other batch goes to the other process (a static split would give each half)."""
+    jobs = [{"g": "long", "sleep": 3.0}] + [{"g": f"s{i}", "sleep": 0.1} for i in range(8)]
+    out = list(run_jobs(echo_job, jobs, workers=2, group=lambda j: j["g"], cost=lambda j: j["sleep"]))
+    assert sorted(r["job"]["g"] for r in out) == sorted(j["g"] for j in jobs)
+    pids = {r["job"]["g"]: r["pid"] for r in out}
+    assert os.getpid() in pids.values() and len(set(pids.values())) == 2
+    assert all(p != pids["long"] for g, p in pids.items() if g != "long")
 
 
 def _alive(pid: int) -> bool:
@@ -87,7 +105,7 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     files = [tmp_path / f"w{i}.pid" for i in range(2)]
     jobs = [{"pid_file": str(f), "seconds": 60} for f in files]
     code = ("import json, sys; from glovla.parallel import run_jobs, sleep_job; "
-            f"list(run_jobs(sleep_job, json.loads({json.dumps(json.dumps(jobs))}), workers=2))")
+            f"list(run_jobs(sleep_job, json.loads({json.dumps(json.dumps(jobs))}), workers=2, parent_works=False))")
     parent = subprocess.Popen([sys.executable, "-c", code])
     try:
         deadline = time.time() + 60

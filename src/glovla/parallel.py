@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
@@ -101,23 +101,31 @@ def group_batches(jobs: list[dict], group: Callable[[dict], object], max_batch: 
 
 def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1, backend: str = "local",
              address: str | None = None, group: Callable[[dict], object] | None = None,
-             max_batch: int = 0, cost: Callable[[dict], float] | None = None) -> Iterator[dict]:
+             max_batch: int = 0, cost: Callable[[dict], float] | None = None,
+             parent_works: bool = True) -> Iterator[dict]:
     """Run ``fn(job) -> dict`` over JSON-serializable ``jobs``; yield results as they finish.
 
     Args:
         fn: a module-level function (looked up by name in each worker).
         jobs: JSON-serializable dicts.
-        workers: local processes, or Ray tasks in flight at once. With the local backend and
-            ``workers <= 1`` everything runs in this process, in order.
+        workers: processes working on the jobs (local), or Ray tasks in flight at once. With the
+            local backend and ``workers <= 1`` everything runs in this process, in order.
         backend: ``local`` or ``ray`` (extra ``ray``).
         address: Ray cluster address (``ray start --head`` prints it); ``None`` starts a local one.
         group: with local workers, jobs with equal ``group(job)`` (JSON-comparable) run in one
             worker, one after another (:func:`group_batches`), e.g. the episodes of one
             (task, scene), so a worker builds each simulator scene once instead of every worker
-            building every scene; their results come back together when the batch ends.
+            building every scene; a spawned worker's results come back together when its batch
+            ends, this process's one by one.
         max_batch: largest batch (0 = whole groups): bounds what a crash loses.
         cost: with ``group``, a job's expected run time in any unit; batches start longest first
             (``None``: every job costs the same).
+        parent_works: with local workers, this process is one of the ``workers``: it takes
+            batches from the same longest-first queue as the ``workers - 1`` spawned ones, so no
+            core waits on a process that only collects results, and one process's start-up
+            (imports, policy loading, cold asset caches) and resident memory are saved. A job
+            that kills its process then kills this one where it runs here; records appended so
+            far stay. ``False``: ``workers`` spawned processes, this one only collects.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid: {list(BACKENDS)}")
@@ -131,23 +139,63 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
         for job in jobs:
             yield json.loads(json.dumps(fn(job)))
         return
+    units = [[job] for job in jobs] if group is None else group_batches(jobs, group, max_batch, cost)
+    spawned = min(workers, len(units)) - (1 if parent_works else 0)
+    if spawned < 1:  # one batch: nothing to share
+        for job in jobs:
+            yield json.loads(json.dumps(fn(job)))
+        return
+    yield from _run_local(fn, units, spawned, parent_works)
+
+
+def _run_local(fn, units: list[list[dict]], spawned: int, parent_works: bool) -> Iterator[dict]:
+    """``units`` (batches, longest first) over ``spawned`` processes and, with ``parent_works``,
+    this one: everyone takes the next unit from one queue when it is free, so the plan's order
+    holds and no worker idles while units remain. A feeder thread keeps exactly one unit in
+    flight per spawned process (a queued second one could not go back to a free parent) and
+    hands their results to this thread, which yields them between its own jobs."""
+    import queue
+    import threading
+    from collections import deque
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     fn_path = f"{fn.__module__}:{fn.__name__}"
+    todo, lock = deque(units), threading.Lock()
+    finished: queue.Queue = queue.Queue()  # (future or None at the end)
+    stop = threading.Event()
+
+    def take() -> list[dict] | None:
+        with lock:
+            return todo.popleft() if todo else None
+
     ctx = mp.get_context("spawn")
     # concurrent.futures rather than multiprocessing.Pool: a worker that dies (a segfault in a
     # driver, the OOM killer) breaks the pool with an error instead of hanging it forever.
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
-                             initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
-        if group is None:
-            futures = [pool.submit(_call, json.dumps([fn_path, job])) for job in jobs]
-        else:
-            futures = [pool.submit(_call_batch, json.dumps([fn_path, batch]))
-                       for batch in group_batches(jobs, group, max_batch, cost)]
+    pool = ProcessPoolExecutor(max_workers=spawned, mp_context=ctx,
+                               initializer=_die_with_parent, initargs=(os.getpid(),))
+    in_flight: set = set()
+
+    def feed() -> None:
         try:
-            for fut in as_completed(futures):
-                if group is None:
-                    yield json.loads(fut.result())
-                else:
-                    yield from json.loads(fut.result())
+            while not stop.is_set():
+                while len(in_flight) < spawned and (unit := take()) is not None:
+                    in_flight.add(pool.submit(_call_batch, json.dumps([fn_path, unit])))
+                if not in_flight:
+                    return
+                done, _ = wait(in_flight, timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    in_flight.discard(fut)
+                    finished.put(fut)
+        except BaseException as exc:  # e.g. submit on a broken pool: the main thread raises it
+            finished.put(exc)
+        finally:
+            finished.put(None)
+
+    def results_of(item) -> list[dict]:
+        try:
+            if isinstance(item, BaseException):
+                raise item
+            return json.loads(item.result())
         except BrokenProcessPool as exc:
             from glovla.errors import JobFailedError
 
@@ -155,9 +203,34 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
                 "a worker process died (see its output above); results finished so far were returned, "
                 "rerun the command to resume"
             ) from exc
-        finally:
-            for fut in futures:
-                fut.cancel()
+
+    def collected(block: bool) -> Iterator[dict]:
+        while True:
+            try:
+                item = finished.get(block=block)
+            except queue.Empty:
+                return
+            if item is None:
+                finished.put(None)  # the end stays visible to later calls
+                return
+            yield from results_of(item)
+
+    feeder = threading.Thread(target=feed, name="glovla-feeder", daemon=True)
+    feeder.start()
+    try:
+        while parent_works and (unit := take()) is not None:
+            for job in unit:
+                yield from collected(block=False)
+                yield json.loads(json.dumps(fn(job)))
+        yield from collected(block=True)
+    finally:
+        stop.set()
+        with lock:
+            todo.clear()
+        feeder.join()
+        for fut in in_flight:
+            fut.cancel()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_ray(fn, jobs: list[dict], workers: int, address: str | None) -> Iterator[dict]:
@@ -212,7 +285,11 @@ def sleep_job(job: dict) -> dict:
 
 
 def crash_job(job: dict) -> dict:
-    """A job whose worker dies at once (``os._exit``): checks that a dead worker is an error, not a hang."""
+    """A job whose worker dies at once (``os._exit``): checks that a dead worker is an error, not a
+    hang. With ``job["spare_pid"]`` the process of that pid survives it (returns ``{"pid": ...}``),
+    so a test can crash only the spawned workers of a pool its own process works in."""
     import os
 
+    if job.get("spare_pid") == os.getpid():
+        return {"pid": os.getpid()}
     os._exit(3)

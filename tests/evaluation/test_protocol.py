@@ -240,3 +240,25 @@ def test_a_transport_field_added_later_counts_as_its_default_in_older_records(tm
     assert retry[0]["policy_id"] == "oracle|recovery=1"
     evaluate(retry, tmp_path, progress=False)
     assert calls == [0, 0, 0]
+
+
+@pytest.mark.sim
+def test_records_do_not_depend_on_workers_or_on_the_working_parent(tmp_path):
+    """Longest-first batches, reused scenes and this process working beside a spawned one give
+    the records of one worker running the plan in order (every field but the machine's)."""
+    import os
+
+    jobs = plan(["butter"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=32,
+                scenes=[None, "clutter-2"])
+    runs = {name: evaluate(jobs, tmp_path / name, workers=w, progress=False, max_batch=1, parent_works=parent)
+            for name, w, parent in (("one", 1, True), ("two", 2, True), ("spawned", 2, False))}
+    pids = {name: {r["worker_pid"] for r in recs} for name, recs in runs.items()}
+    assert pids["one"] == {os.getpid()}
+    assert os.getpid() in pids["two"] and len(pids["two"]) == 2  # this process ran some, a spawned one the rest
+    assert os.getpid() not in pids["spawned"] and len(pids["spawned"]) == 2
+
+    def outcome(recs):
+        return [{k: v for k, v in r.items() if k not in MACHINE_FIELDS} for r in recs]
+
+    assert len(runs["one"]) == 4 and any(r["success"] for r in runs["one"])
+    assert outcome(runs["two"]) == outcome(runs["one"]) == outcome(runs["spawned"])

@@ -46,7 +46,7 @@ class RunConfig:
         tasks: tasks, short names or indices (empty: LIBERO-Object's ten; ``pairs``: the ten
             two-object tasks of :mod:`glovla.sim.tasks`).
         episodes: init states per task (and per run, where there are runs), from index 0.
-        workers: worker processes (each keeps one simulator).
+        workers: processes working on the jobs, this one included (each keeps one simulator).
         seed: base seed; an episode's seed depends only on (seed, task, init state).
         out: output directory (resumed where it already holds records).
     """
@@ -262,7 +262,8 @@ def video_path(job: dict, video_format: str = "gif") -> str:
 
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
              backend: str = "local", address: str | None = None,
-             video_tasks: Sequence[str] | None = None, max_batch: int = 20, video_format: str = "gif") -> list[dict]:
+             video_tasks: Sequence[str] | None = None, max_batch: int = 20, video_format: str = "gif",
+             parent_works: bool = True) -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
     ``videos``: record an agentview video (``video_format``: ``gif``, or ``mp4`` with the extra
@@ -272,15 +273,16 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     render per step.
     ``max_batch``: most episodes one worker runs back to back before their records are written
     (episodes of one task and scene go to one worker; a crash loses at most this many per worker).
+    ``parent_works``: this process is one of the ``workers`` (:func:`glovla.parallel.run_jobs`).
     """
     store = RecordStore(out_dir)
     with store.locked():  # two evaluations into one directory would run the same episodes twice
         return _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
-                         video_format)
+                         video_format, parent_works)
 
 
 def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
-              video_format="gif"):
+              video_format="gif", parent_works=True):
     from tqdm import tqdm
 
     done = store.latest()
@@ -325,7 +327,7 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     # episodes, and with jobs dealt out one by one every worker built every scene
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
                        group=lambda j: [j["task"], j["scene"], j["image_size"], j["render_profile"]],
-                       max_batch=max_batch, cost=episode_cost)
+                       max_batch=max_batch, cost=episode_cost, parent_works=parent_works)
     for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
         store.append(rec)
     latest = store.latest()
