@@ -144,22 +144,41 @@ def main() -> None:
     # policy loading and cold asset caches are paid by every setting (in this process the first
     # setting would warm them for the next)
     settings = (("1 worker", 1, True), ("2 workers", 2, True), ("2 spawned workers", 2, False))
-    times = {}
-    for name, w, parent in settings:
-        times[name] = evaluate_in_fresh_process(jobs, w, parent)
-    one = times["1 worker"]
+    runs = {name: evaluate_in_fresh_process(jobs, w, parent) for name, w, parent in settings}
+    one = runs["1 worker"]["wall_s"]
     print(f"GloVLA through evaluate(), {len(jobs)} episodes on {len(scenes)} scenes, each setting a fresh "
           "process (start-up and scene builds included):")
     for name, w, parent in settings:
         who = "the evaluating process alone" if w == 1 else ("it + 1 spawned" if parent else
                                                    "2 spawned, it only collects")
-        print(f"  {name:18s} ({who}): {times[name]:.1f} s, {3600 * len(jobs) / times[name]:.0f} episodes/h, "
-              f"speed-up {one / times[name]:.2f}x")
+        t = runs[name]["wall_s"]
+        print(f"  {name:18s} ({who}): {t:.1f} s, {3600 * len(jobs) / t:.0f} episodes/h, speed-up {one / t:.2f}x")
+        for k, wk in enumerate(runs[name]["workers"]):
+            print(f"      worker {k}: {wk['episodes']} episodes, {wk['episode_s']:.1f} s in episodes (scene builds "
+                  f"included), "
+                  f"{wk['other_s']:.1f} s start-up and hand-over, {wk['idle_s']:.1f} s idle at the end")
 
 
-def evaluate_in_fresh_process(jobs: list[dict], workers: int, parent_works: bool) -> float:
-    """Wall seconds of ``evaluate(jobs, workers=..., parent_works=...)`` in a new interpreter,
-    from its launch to its exit (the jobs go through a JSON file)."""
+def worker_split(records: list[dict], t_start: float, t_end: float) -> list[dict]:
+    """Per worker process (by ``worker_pid``), where the run's wall time went: its episodes' own
+    ``wall_s`` (a reset into a new scene builds it inside the episode), the rest up to its last
+    record (start-up: imports, policy loading; results handed over) and the time from its last
+    record to the run's end (idle, s)."""
+    by_pid: dict = {}
+    for r in records:
+        by_pid.setdefault(r["worker_pid"], []).append(r)
+    out = []
+    for recs in sorted(by_pid.values(), key=len, reverse=True):
+        busy = sum(r["wall_s"] for r in recs)
+        last = max(r["finished_unix_s"] for r in recs)
+        out.append({"episodes": len(recs), "episode_s": busy, "other_s": last - t_start - busy,
+                    "idle_s": t_end - last})
+    return out
+
+
+def evaluate_in_fresh_process(jobs: list[dict], workers: int, parent_works: bool) -> dict:
+    """``evaluate(jobs, workers=..., parent_works=...)`` in a new interpreter (the jobs go through
+    a JSON file): its wall seconds from launch to exit and :func:`worker_split` of its records."""
     import json
     import subprocess
     import sys
@@ -171,10 +190,13 @@ def evaluate_in_fresh_process(jobs: list[dict], workers: int, parent_works: bool
         code = ("import json, sys; from glovla.evaluation.protocol import evaluate; "
                 "evaluate(json.load(open(sys.argv[1])), sys.argv[2], workers=int(sys.argv[3]), "
                 "progress=False, parent_works=sys.argv[4] == '1')")
-        t0 = time.perf_counter()
+        t0, u0 = time.perf_counter(), time.time()
         subprocess.run([sys.executable, "-c", code, plan_file, f"{d}/out", str(workers),
                         "1" if parent_works else "0"], check=True)
-        return time.perf_counter() - t0
+        wall, u1 = time.perf_counter() - t0, time.time()
+        with open(f"{d}/out/records.jsonl") as f:
+            records = [json.loads(line) for line in f if line.strip()]
+    return {"wall_s": wall, "workers": worker_split(records, u0, u1)}
 
 
 def loops(args, scenes, size, ck, full, grasp, place) -> None:
