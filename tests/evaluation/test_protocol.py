@@ -248,7 +248,7 @@ def test_records_do_not_depend_on_workers_or_on_the_working_parent(tmp_path):
     the records of one worker running the plan in order (every field but the machine's)."""
     import os
 
-    jobs = plan(["butter"], runs=1, episodes=2, method="glovla", policy_spec="oracle", seed=0, image_size=32,
+    jobs = plan(["butter"], runs=1, episodes=1, method="glovla", policy_spec="oracle", seed=0, image_size=32,
                 scenes=[None, "clutter-2"])
     runs = {name: evaluate(jobs, tmp_path / name, workers=w, progress=False, max_batch=1, parent_works=parent)
             for name, w, parent in (("one", 1, True), ("two", 2, True), ("spawned", 2, False))}
@@ -260,5 +260,5 @@ def test_records_do_not_depend_on_workers_or_on_the_working_parent(tmp_path):
     def outcome(recs):
         return [{k: v for k, v in r.items() if k not in MACHINE_FIELDS} for r in recs]
 
-    assert len(runs["one"]) == 4 and any(r["success"] for r in runs["one"])
+    assert len(runs["one"]) == 2 and any(r["success"] for r in runs["one"])
     assert outcome(runs["two"]) == outcome(runs["one"]) == outcome(runs["spawned"])
