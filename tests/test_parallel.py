@@ -83,7 +83,8 @@ def test_the_parent_and_the_spawned_workers_share_one_longest_first_queue():
     """The working parent takes the next batch when it is free, like a spawned worker: with one
     long batch and many short ones, whoever gets the long one does nothing else, and every
     other batch goes to the other process (a static split would give each half)."""
-    jobs = [{"g": "long", "sleep": 3.0}] + [{"g": f"s{i}", "sleep": 0.1} for i in range(8)]
+    # the long batch outlasts a spawned worker's start-up on loaded cores
+    jobs = [{"g": "long", "sleep": 6.0}] + [{"g": f"s{i}", "sleep": 0.1} for i in range(8)]
     out = list(run_jobs(echo_job, jobs, workers=2, group=lambda j: j["g"], cost=lambda j: j["sleep"]))
     assert sorted(r["job"]["g"] for r in out) == sorted(j["g"] for j in jobs)
     pids = {r["job"]["g"]: r["pid"] for r in out}

@@ -135,17 +135,17 @@ def run_jobs(fn: Callable[[dict], dict], jobs: Iterable[dict], workers: int = 1,
     if backend == "ray":
         yield from _run_ray(fn, jobs, workers, address)
         return
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield json.loads(json.dumps(fn(job)))
-        return
     units = [[job] for job in jobs] if group is None else group_batches(jobs, group, max_batch, cost)
-    spawned = min(workers, len(units)) - (1 if parent_works else 0)
-    if spawned < 1:  # one batch: nothing to share
+    if workers <= 1 or len(units) <= 1:  # one process, or one batch: nothing to share
         for job in jobs:
-            yield json.loads(json.dumps(fn(job)))
+            yield _here(fn, job)
         return
-    yield from _run_local(fn, units, spawned, parent_works)
+    yield from _run_local(fn, units, min(workers, len(units)) - (1 if parent_works else 0), parent_works)
+
+
+def _here(fn, job: dict) -> dict:
+    """``fn(job)`` run in this process, its result as a spawned worker's would come back (JSON)."""
+    return json.loads(json.dumps(fn(job)))
 
 
 def _run_local(fn, units: list[list[dict]], spawned: int, parent_works: bool) -> Iterator[dict]:
@@ -221,7 +221,7 @@ def _run_local(fn, units: list[list[dict]], spawned: int, parent_works: bool) ->
         while parent_works and (unit := take()) is not None:
             for job in unit:
                 yield from collected(block=False)
-                yield json.loads(json.dumps(fn(job)))
+                yield _here(fn, job)
         yield from collected(block=True)
     finally:
         stop.set()
