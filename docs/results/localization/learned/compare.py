@@ -1,9 +1,12 @@
-"""Learned-localizer GloVLA vs privileged GloVLA on the same episodes (the committed Table I records,
-run 4 = init states 40-49).
+"""Learned-localizer GloVLA vs privileged GloVLA on the same episodes (by default the committed
+Table I records, run 4 = init states 40-49; or PRIVILEGED, records of a privileged run under the
+same transport settings as NEW).
 
+    PYTHONPATH=src python docs/results/localization/learned/compare.py NEW [PRIVILEGED]
     PYTHONPATH=src python docs/results/localization/learned/compare.py OUT/eval/clean/records.jsonl
     PYTHONPATH=src python docs/results/localization/learned/compare.py \
-        docs/results/localization/learned/records/clean_learned_depthcheck.jsonl.gz
+        docs/results/localization/learned/records/clean_learned_release.jsonl.gz \
+        docs/results/localization/learned/records/clean_privileged_release.jsonl.gz
 """
 
 import collections
@@ -22,12 +25,16 @@ def _errors(records, mode: str) -> list[float]:
             if h["mode"] == mode and "localization_error" in h]
 
 
-def main(path: str) -> None:
+def _read(path: str) -> list[dict]:
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rt") as f:
-        new = [json.loads(line) for line in f]
+        return [json.loads(line) for line in f]
+
+
+def main(path: str, privileged: str = PRIVILEGED) -> None:
+    new = _read(path)
     priv = {}
-    for r in (json.loads(line) for line in gzip.open(PRIVILEGED)):
+    for r in _read(privileged):
         if r["method"] == "glovla" and r["init_index"] >= 40:
             priv[(r["task"], r["init_index"])] = r  # the last record of an episode is the current one
     by = collections.defaultdict(list)
@@ -55,4 +62,4 @@ def main(path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(*sys.argv[1:3])
