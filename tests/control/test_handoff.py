@@ -60,3 +60,20 @@ def test_the_release_height_lifts_a_tall_carried_object_clear_of_the_rim_and_kee
     assert release_height(0.18, 0.07, 0.141, 0.258, 0.155, clearance=0.035) == pytest.approx(0.209)
     # a can hanging 0.04 m under the hand: z_p = 0.18 already leaves 0.18 + 0.07 - 0.04 - 0.141 = 6.9 cm
     assert release_height(0.18, 0.07, 0.141, ee_z=0.25, object_bottom_z=0.21) == 0.18
+
+
+def test_the_estimated_release_height_equals_the_boxed_one_for_objects_that_stood_on_the_support():
+    from glovla.control.handoff import release_height, release_height_estimated
+
+    # the carton above: rested with its center at 0.065 (bottom on the floor, z 0), now lifted to
+    # 0.22 (bottom 0.155); the basket's center 0.0705 on the floor, so its rim at 0.141
+    est = release_height_estimated(0.18, 0.0705, ee_z=0.258, object_center_z=0.22, rest_z=0.065)
+    assert est == pytest.approx(release_height(0.18, 0.0705, 0.141, 0.258, 0.155))
+    assert est == pytest.approx(0.141 + 0.05 + 0.103 - 0.0705)
+    # the same scene on a table 0.9 m up: the same height above the basket center
+    assert release_height_estimated(0.18, 0.9705, 1.158, 1.12, 0.965, support_z=0.9) == pytest.approx(est)
+    # a support assumed 1 cm too high puts the rim 1 cm lower and the object's bottom 1 cm higher (it
+    # hangs 1 cm less): an error in support_z counts twice
+    assert release_height_estimated(0.18, 0.0705, 0.258, 0.22, 0.065, support_z=0.01) == pytest.approx(est - 0.02)
+    # a can that hangs 4 cm under the hand keeps z_p
+    assert release_height_estimated(0.18, 0.0705, ee_z=0.25, object_center_z=0.23, rest_z=0.02) == 0.18

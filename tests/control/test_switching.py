@@ -315,6 +315,20 @@ def test_the_release_place_height_is_set_by_the_object_in_hand_on_entry_into_tra
     step(short, carrying((0.0, 0.0, 0.2), 0.03))
     step(short, carrying(AT_BASKET, 0.03))
     assert short.mode == "place" and short.handoffs[-1]["z_p"] == pytest.approx(0.15)
+    # from the centers alone (no boxes): resting center 0.02 on the floor (z 0), basket center 0.05
+    # (rim 0.10); lifted to a center of 0.17 under a hand at 0.2: bottom 0.15, hanging 0.05 ...
+    est, _, _ = make(place_height="release_estimated")
+    step(est, obs(AT_OBJECT))
+    step(est, obs((0.0, 0.0, 0.2), 0.17))
+    assert est.mode == "trans"
+    step(est, obs(AT_BASKET, 0.17))  # max(0.15, 0.10 + 0.05 + 0.05 - 0.05) = 0.15: the fixed z_p
+    assert est.mode == "place" and est.handoffs[-1]["z_p"] == pytest.approx(0.15)
+    est, _, _ = make(place_height="release_estimated")  # ... and a carton lifted to 0.08: hangs 0.14
+    step(est, obs(AT_OBJECT))
+    step(est, obs((0.0, 0.0, 0.2), LIFTED))
+    step(est, obs((0.3, 0.0, 0.29), LIFTED))  # max(0.15, 0.10 + 0.05 + 0.14 - 0.05) = 0.24
+    assert est.mode == "place" and est.handoffs[-1]["z_p"] == pytest.approx(0.24)
+    assert not TransportConfig(place_height="release_estimated").reads_geometry
     with pytest.raises(KeyError, match="place_height 'release' needs obs"):
         p, _, _ = make(place_height="release")
         step(p, obs(AT_OBJECT))

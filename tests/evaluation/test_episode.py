@@ -179,3 +179,10 @@ def test_the_release_place_height_carries_a_tall_carton_higher_and_a_can_at_z_p(
         np.testing.assert_allclose(place["target"][2] - place["center"][2], z[task], atol=1e-9)
     assert z["alphabet_soup"] == pytest.approx(TransportConfig().z_p, abs=0.005)  # hangs ~0.06 m: at z_p
     assert 0.21 < z["orange_juice"] < 0.25  # the demos release the carton at 0.236 +- 0.008 m
+    # from the centers alone (LIBERO-Object's floor at z 0, privileged centers): the same heights
+    cfg = EpisodeConfig(method="glovla", transport=TransportConfig(place_height="release_estimated"), max_steps=120)
+    for task in ("orange_juice", "alphabet_soup"):
+        rec = run_episode(sim, task, 0, _oracles(sim), cfg)
+        assert rec["error"] is None, rec["traceback"]
+        place = [h for h in rec["handoffs"] if h["mode"] == "trans"][0]
+        assert place["z_p"] == pytest.approx(z[task], abs=0.003), task

@@ -32,6 +32,9 @@ height; the fixed z_p = 0.18 m above the basket center leaves a tall carton's bo
 the rim, below every demo, and there the carton can stay on an open fingertip after the release
 (orange juice: 5 of 10 clean episodes). The release height raises z_p, once per transport, so that the
 carried object's bottom is :data:`RELEASE_ABOVE_RIM_M` above the rim; shorter objects keep z_p.
+``release`` reads the carried object's and the basket's boxes from the simulator;
+``release_estimated`` (:func:`release_height_estimated`) needs only the two centers a localizer
+estimates, the hand's height and the height of the plane the objects stand on.
 """
 
 from __future__ import annotations
@@ -120,3 +123,28 @@ def release_height(z_p: float, basket_center_z: float, rim_z: float, ee_z: float
     """
     below = float(ee_z) - float(object_bottom_z)
     return max(float(z_p), float(rim_z) + float(clearance) + below - float(basket_center_z))
+
+
+def release_height_estimated(z_p: float, basket_center_z: float, ee_z: float, object_center_z: float,
+                             rest_z: float, support_z: float = 0.0,
+                             clearance: float = RELEASE_ABOVE_RIM_M) -> float:
+    """:func:`release_height` from estimated centers alone, no boxes: m above the basket center.
+
+    Two assumptions stand in for the boxes: the target and the basket stood on the support plane at
+    ``support_z`` before the grasp, and a center is the middle of its object's height (the
+    localizers estimate the box center, as the simulator's centers are). Then the basket's rim is
+    at ``2 basket_center_z - support_z`` and the carried object's bottom, lifted by
+    ``object_center_z - rest_z`` since it rested, at ``support_z + object_center_z - rest_z``.
+
+    Args:
+        z_p: the fixed place height, m above the basket center (Eq. 7).
+        basket_center_z: the basket center's estimated height, m (world z, as all heights here).
+        ee_z: the hand's height now, the object in hand, m.
+        object_center_z: the carried object's estimated center height now, m.
+        rest_z: its estimated center height when it rested on the support, m.
+        support_z: the support plane's height, m (LIBERO-Object's floor: 0).
+        clearance: the object's bottom above the rim at the release, m.
+    """
+    rim_z = 2.0 * float(basket_center_z) - float(support_z)
+    bottom_z = float(support_z) + float(object_center_z) - float(rest_z)
+    return release_height(z_p, basket_center_z, rim_z, ee_z, bottom_z, clearance)

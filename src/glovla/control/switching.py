@@ -46,7 +46,9 @@ fingertips off the target's neighbours; the grasp handoff's record carries it as
 Release place height (beyond the paper; ``TransportConfig.place_height = "release"``): on each
 entry into trans, z_p becomes :func:`glovla.control.handoff.release_height` of the object then in
 the hand (``obs[OBJECT_BOUNDS]``, ``obs[BASKET_BOUNDS]``); the place handoff's record carries it
-as ``z_p`` (m).
+as ``z_p`` (m). ``place_height = "release_estimated"`` computes the same height without boxes, from
+the estimated centers (the object's now and at rest), the hand's height and
+``TransportConfig.support_z`` (:func:`glovla.control.handoff.release_height_estimated`).
 """
 
 from __future__ import annotations
@@ -67,7 +69,13 @@ from glovla.constants import (
     TRUE_OBJECT_CENTER,
 )
 from glovla.control.chunking import ChunkBroker
-from glovla.control.handoff import box_corners_xy, clearance_shift, finger_axis, release_height
+from glovla.control.handoff import (
+    box_corners_xy,
+    clearance_shift,
+    finger_axis,
+    release_height,
+    release_height_estimated,
+)
 from glovla.control.planning import PlannerConfig, clearance_path
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
 from glovla.policies.base import Policy
@@ -186,6 +194,10 @@ class HybridPolicy:
         """z_p, or the release height of the object in hand (m above the basket center)."""
         if self.config.place_height == "fixed":
             return self.config.z_p
+        if self._z_p is None and self.config.place_height == "release_estimated":
+            self._z_p = release_height_estimated(
+                self.config.z_p, float(_vec3(obs, BASKET_CENTER)[2]), float(_vec3(obs, EEF_POS)[2]),
+                float(_vec3(obs, OBJECT_CENTER)[2]), self.rest_z, self.config.support_z)
         if self._z_p is None:
             for key in (OBJECT_BOUNDS, BASKET_BOUNDS):
                 if key not in obs:

@@ -20,7 +20,7 @@ PLANNERS = ("straight", "clearance")
 #: ``TransportConfig.handoff`` values
 HANDOFFS = ("fixed", "clearance")
 #: ``TransportConfig.place_height`` values
-PLACE_HEIGHTS = ("fixed", "release")
+PLACE_HEIGHTS = ("fixed", "release", "release_estimated")
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,12 @@ class TransportConfig:
             chosen once per approach, :mod:`glovla.control.handoff`; beyond the paper).
         place_height: how z_p is chosen: ``fixed`` (Eq. 7) or ``release`` (at least high enough
             that the carried object's bottom is the expert's release clearance above the basket
-            rim, measured once per transport, :func:`glovla.control.handoff.release_height`;
-            beyond the paper).
+            rim, measured once per transport from the simulator's boxes,
+            :func:`glovla.control.handoff.release_height`; beyond the paper) or
+            ``release_estimated`` (the same height from the estimated centers, the hand's height
+            and ``support_z``, no boxes: :func:`glovla.control.handoff.release_height_estimated`).
+        support_z: height of the plane the objects and the basket stand on, m (LIBERO-Object's
+            floor: 0); read by ``place_height="release_estimated"`` only.
     """
 
     rho_o: tuple[float, float] = (0.0, 0.0)
@@ -82,6 +86,7 @@ class TransportConfig:
     planner: str = "straight"
     handoff: str = "fixed"
     place_height: str = "fixed"
+    support_z: float = 0.0
 
     def __post_init__(self):
         for name in ("rho_o", "rho_b"):
@@ -112,7 +117,7 @@ class TransportConfig:
     def reads_geometry(self) -> bool:
         """Whether the switching policy reads the scene's boxes (obs[OBSTACLES], [OBJECT_BOUNDS],
         [BASKET_BOUNDS]): the clearance planner, the clearance handoff or the release height."""
-        return self.planner != "straight" or self.handoff != "fixed" or self.place_height != "fixed"
+        return self.planner != "straight" or self.handoff != "fixed" or self.place_height == "release"
 
     def delta_o(self) -> np.ndarray:
         """Grasp handoff offset delta_o = (rho_o, z_g), (3,) m."""
