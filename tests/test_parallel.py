@@ -100,7 +100,29 @@ def _alive(pid: int) -> bool:
         return False
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+def test_a_worker_outlives_the_thread_that_spawned_it():
+    """The pool spawns a worker from the thread that submits (run_jobs' feeder thread, which ends
+    before the pool is shut down); the worker must live until the pool is done, not die with that
+    thread (Linux's PR_SET_PDEATHSIG, used before, killed it, and a shutdown could then hang)."""
+    import multiprocessing as mp
+    import threading
+    from concurrent.futures import ProcessPoolExecutor
+
+    from glovla.parallel import _die_with_parent
+
+    pool = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), initializer=_die_with_parent,
+                               initargs=(os.getpid(),))
+    try:
+        first = []
+        t = threading.Thread(target=lambda: first.append(pool.submit(os.getpid).result(timeout=120)))
+        t.start()
+        t.join()
+        time.sleep(1.0)  # the spawning thread has ended
+        assert first and pool.submit(os.getpid).result(timeout=60) == first[0]  # the same worker, alive
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def test_workers_die_with_a_killed_parent(tmp_path):
     """kill -9 of the parent must not leave its workers running their jobs to the end."""
     files = [tmp_path / f"w{i}.pid" for i in range(2)]

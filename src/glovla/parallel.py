@@ -50,28 +50,35 @@ def _call(payload: str) -> str:
     return json.dumps(_resolve(fn_path)(job))
 
 
+#: how often a spawned worker checks that its parent is alive, s
+ORPHAN_CHECK_S = 0.5
+
+
 def _die_with_parent(parent_pid: int) -> None:
-    """Worker initializer: on Linux, ask the kernel to SIGKILL this worker when its parent dies.
+    """Worker initializer: the worker exits (``os._exit(1)``) within :data:`ORPHAN_CHECK_S` of its
+    parent's death, from a daemon thread that watches ``os.getppid()``.
 
     Without it, a ``kill -9`` of ``glovla eval`` left its spawned workers running their jobs to
     the end (seen here: two orphans of a killed sweep, still alive two hours later), burning the
     cores of the resumed run for results nobody collects.
+
+    Not Linux's ``PR_SET_PDEATHSIG``, used before: it fires when the *thread* that spawned the
+    worker ends, and the pool spawns workers from the thread that submits (``_run_local``'s
+    feeder), which ends before the pool shuts down. A worker killed so while it waited for work
+    held the call queue's read lock, and the pool's shutdown then waited forever on its sibling.
     """
-    import signal
-    import sys
+    import threading
+    import time
 
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    except (OSError, AttributeError):  # pragma: no cover - no prctl: keep the old behaviour
-        return
-    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+    if os.getppid() != parent_pid:  # the parent died before this worker started
         os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(ORPHAN_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="glovla-orphan-watch", daemon=True).start()
 
 
 BACKENDS = ("local", "ray")
