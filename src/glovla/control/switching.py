@@ -191,21 +191,23 @@ class HybridPolicy:
         return handoff_position(_vec3(obs, BASKET_CENTER), delta_b)
 
     def _place_z(self, obs: dict) -> float:
-        """z_p, or the release height of the object in hand (m above the basket center)."""
+        """z_p, or the release height of the object in hand (m above the basket center), chosen
+        once per transport."""
         if self.config.place_height == "fixed":
             return self.config.z_p
-        if self._z_p is None and self.config.place_height == "release_estimated":
-            self._z_p = release_height_estimated(
-                self.config.z_p, float(_vec3(obs, BASKET_CENTER)[2]), float(_vec3(obs, EEF_POS)[2]),
-                float(_vec3(obs, OBJECT_CENTER)[2]), self.rest_z, self.config.support_z)
-        if self._z_p is None:
-            for key in (OBJECT_BOUNDS, BASKET_BOUNDS):
-                if key not in obs:
-                    raise KeyError(f"place_height 'release' needs obs[{key!r}] (the episode runner adds it)")
-            obj_lo = np.asarray(obs[OBJECT_BOUNDS], float)[0]
-            rim = float(np.asarray(obs[BASKET_BOUNDS], float)[1][2])
-            self._z_p = release_height(self.config.z_p, float(_vec3(obs, BASKET_CENTER)[2]), rim,
-                                       float(_vec3(obs, EEF_POS)[2]), float(obj_lo[2]))
+        if self._z_p is not None:
+            return self._z_p
+        basket_z, ee_z = float(_vec3(obs, BASKET_CENTER)[2]), float(_vec3(obs, EEF_POS)[2])
+        if self.config.place_height == "release_estimated":
+            self._z_p = release_height_estimated(self.config.z_p, basket_z, ee_z, float(_vec3(obs, OBJECT_CENTER)[2]),
+                                                 self.rest_z, self.config.support_z)
+            return self._z_p
+        for key in (OBJECT_BOUNDS, BASKET_BOUNDS):
+            if key not in obs:
+                raise KeyError(f"place_height 'release' needs obs[{key!r}] (the episode runner adds it)")
+        rim = float(np.asarray(obs[BASKET_BOUNDS], float)[1][2])
+        bottom = float(np.asarray(obs[OBJECT_BOUNDS], float)[0][2])
+        self._z_p = release_height(self.config.z_p, basket_z, rim, ee_z, bottom)
         return self._z_p
 
     def _grasp_shift(self, obs: dict) -> np.ndarray:

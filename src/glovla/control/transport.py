@@ -116,7 +116,8 @@ class TransportConfig:
     @property
     def reads_geometry(self) -> bool:
         """Whether the switching policy reads the scene's boxes (obs[OBSTACLES], [OBJECT_BOUNDS],
-        [BASKET_BOUNDS]): the clearance planner, the clearance handoff or the release height."""
+        [BASKET_BOUNDS]): the clearance planner, the clearance handoff or the release height from
+        the boxes (``release_estimated`` reads centers only)."""
         return self.planner != "straight" or self.handoff != "fixed" or self.place_height == "release"
 
     def delta_o(self) -> np.ndarray:
