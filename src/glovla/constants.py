@@ -78,6 +78,14 @@ OSC_POS_SCALE_M = 0.05
 BASKET_SLOT_SPACING_M = 0.08
 OSC_ROT_SCALE_RAD = 0.5
 
+#: Local recovery's early grasp check (``TransportConfig.grasp_check = "closed"``): a grasp has
+#: failed once both fingers read within this of closed (m, max_k |G_t,k|) for EMPTY_GRASP_STEPS
+#: steps in a row with the object not lifted. Fingers closed on nothing read 0.5-1.6 mm; the
+#: narrowest hold in our demos is far wider (alphabet soup 31.5 mm), and no LIBERO-Object item is
+#: under 6 mm across.
+EMPTY_GRASP_APERTURE_M = 0.003
+EMPTY_GRASP_STEPS = 8
+
 #: Largest mean |difference| (grey levels, 0-255) between a recorded frame and the same state
 #: rendered again for background masks to count as aligned with it (``glovla demos masks``).
 #: Frames of one simulator set-up agree within 2 levels across rendering profiles and texture

@@ -233,6 +233,83 @@ def test_a_failed_grasp_is_retried_from_the_handoff_point_at_most_k_times():
     assert [e["guard"] for e in policy.exits] == ["handoff", "budget", "handoff", "budget"]
 
 
+def test_the_closed_check_retries_a_grasp_whose_fingers_closed_on_nothing_before_its_budget():
+    from glovla.constants import EMPTY_GRASP_STEPS
+
+    low = (0.0, 0.0, 0.04)
+
+    def fingers(o, gap):  # each finger ``gap`` m from closed
+        return {**o, GRIPPER_QPOS: np.array([gap, -gap])}
+
+    policy, grasp, _ = make(N_grasp=100, recovery=1, grasp_check="closed")
+    step(policy, obs(AT_OBJECT))  # t 0: app -> grasp
+    for _ in range(5):
+        step(policy, fingers(obs(low), 0.0005))  # closed on nothing, 5 steps
+    step(policy, fingers(obs(low), 0.01))  # 10 mm: not closed, the count starts over
+    for _ in range(EMPTY_GRASP_STEPS):
+        step(policy, fingers(obs(low), 0.0005))
+    assert policy.mode == "grasp"  # EMPTY_GRASP_STEPS readings: t - t0 = EMPTY_GRASP_STEPS - 1
+    step(policy, fingers(obs(low), 0.0005))
+    assert policy.mode == "app" and policy.t == 16  # long before the 100-step budget
+    assert policy.retries == [{"t": 15, "mode": "grasp", "check": "grasp: closed on nothing", "to": "app"}]
+    assert policy.exits[-1] == {"t": 15, "mode": "grasp", "guard": "closed"}
+    # back in H_o with the fingers still closed: nothing counts until they have opened in this grasp
+    again, _, _ = make(N_grasp=100, recovery=2, grasp_check="closed")
+    step(again, fingers(obs(AT_OBJECT), 0.0005))
+    for _ in range(3 * EMPTY_GRASP_STEPS):
+        step(again, fingers(obs(low), 0.0005))
+    assert again.mode == "grasp" and again.retries == []
+    step(again, fingers(obs(low), 0.02))  # open (Sec. III-B's 0.02 m)
+    for _ in range(EMPTY_GRASP_STEPS + 1):
+        step(again, fingers(obs(low), 0.0005))
+    assert again.mode == "app" and again.retries[0]["check"] == "grasp: closed on nothing"
+    # no retry left: the budget rules
+    step(policy, obs(AT_OBJECT))
+    for _ in range(20):
+        step(policy, fingers(obs(low), 0.0005))
+    assert policy.mode == "grasp" and len(policy.retries) == 1
+    # a hold on an object (fingers 15 mm from closed) never counts
+    held, _, _ = make(N_grasp=100, recovery=1, grasp_check="closed")
+    step(held, obs(AT_OBJECT))
+    for _ in range(20):
+        step(held, fingers(obs(low), 0.015))
+    assert held.mode == "grasp" and held.retries == []
+
+
+def test_a_re_approach_aims_at_retry_z_g_above_the_object():
+    low = (0.0, 0.0, 0.04)
+    policy, _, _ = make(N_grasp=2, recovery=1, retry_z_g=0.06)  # object center at z 0.02, z_g 0.10
+    step(policy, obs(AT_OBJECT))  # app -> grasp at p^h_o = (0, 0, 0.12)
+    assert policy.handoffs[-1]["target"] == pytest.approx([0.0, 0.0, 0.12])
+    step(policy, obs(low))
+    a = step(policy, obs(low))  # budget spent -> app: p^h_o now (0, 0, 0.08); error 0.04 m -> 0.8
+    assert policy.mode == "app" and a[2] == pytest.approx(0.04 / 0.05)
+    step(policy, obs(AT_OBJECT))  # the first handoff point is no longer in H_o
+    assert policy.mode == "app"
+    step(policy, obs((0.0, 0.0, 0.085)))
+    assert policy.mode == "grasp" and policy.handoffs[-1]["target"] == pytest.approx([0.0, 0.0, 0.08])
+    with pytest.raises(ValueError, match="retry_z_g must be None or a finite height > 0"):
+        TransportConfig(retry_z_g=-0.01)
+
+
+def test_the_closed_check_is_off_by_default_and_its_setting_is_checked():
+    low = (0.0, 0.0, 0.04)
+    for config in ({"recovery": 1}, {"grasp_check": "closed"}):  # budget check; no retries to spend
+        policy, _, _ = make(N_grasp=30, **config)
+        step(policy, obs(AT_OBJECT))
+        for _ in range(20):
+            step(policy, {**obs(low), GRIPPER_QPOS: np.array([0.0005, -0.0005])})
+        assert policy.mode == "grasp" and policy.retries == [], config
+    with pytest.raises(ValueError, match="grasp_check must be one of"):
+        TransportConfig(grasp_check="early")
+    policy, _, _ = make(recovery=1, grasp_check="closed")
+    step(policy, obs(AT_OBJECT))
+    o = obs((0.0, 0.0, 0.04))
+    del o[GRIPPER_QPOS]
+    with pytest.raises(KeyError, match="grasp_check 'closed' needs"):
+        policy.advance(o)
+
+
 def test_a_dropped_object_in_transport_goes_back_to_approach_and_a_failed_place_back_to_transport():
     policy, _, place = make(N_place=1, recovery=2)
     step(policy, obs(AT_OBJECT))  # app -> grasp

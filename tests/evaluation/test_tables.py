@@ -138,6 +138,9 @@ def test_failure_phase_is_the_first_spent_budget():
     assert failure_phase(_glovla(False, [(120, "app", "budget")])) == "app budget"
     assert failure_phase(_glovla(False, lifted)) == "step limit"  # 280 steps came first
     assert failure_phase(_glovla(False, [], error="RemotePolicyError: gone")) == "error"
+    # recovery's early grasp check (fingers closed on nothing) is the grasp's failure, caught sooner
+    assert failure_phase(_glovla(False, [(16, "app", "handoff"), (60, "grasp", "closed"), (76, "app", "handoff"),
+                                         (100, "grasp", "lift")])) == "grasp budget"
 
 
 def test_failure_phase_of_records_without_exits_reads_the_timeline():

@@ -284,21 +284,19 @@ def test_a_wrist_only_network_ignores_the_agentview(dataset, tmp_path):
 
 def test_shipped_checkpoints_give_the_actions_they_gave_when_trained():
     """The shipped checkpoints (written by an earlier glovla) load and act as before: the actions in
-    data/shipped_actions_v1.json were computed by the revision that trained them, on this input."""
+    data/shipped_actions_v1.json were computed by the revision that trained them, on this input
+    (``data/shipped_actions.py`` writes them)."""
+    import importlib.util
     from pathlib import Path
 
-    from glovla.policies.vla.policy import SmallVLAPolicy
-
     here = Path(__file__).resolve().parent
+    spec = importlib.util.spec_from_file_location("shipped_actions", here / "data/shipped_actions.py")
+    probe = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(probe)
     expected = json.loads((here / "data/shipped_actions_v1.json").read_text())
-    rng = np.random.default_rng(0)
-    obs = {"image": rng.integers(0, 256, (64, 64, 3), dtype=np.uint8),
-           "wrist_image": rng.integers(0, 256, (64, 64, 3), dtype=np.uint8),
-           "state": np.array([-0.1, 0.2, 1.0, 3.0, 0.1, -0.2, 0.03, -0.03]), "prompt": "pick up the ketchup"}
-    root = here.parents[1] / "src/glovla/assets/policies/libero_object"
-    for role in ("grasp", "place", "full"):
-        got = SmallVLAPolicy(root / role).infer(obs)["actions"]
-        np.testing.assert_allclose(got, np.asarray(expected[role]), atol=1e-4, err_msg=role)
+    got = probe.actions()
+    for role in probe.ROLES:
+        np.testing.assert_allclose(np.asarray(got[role]), np.asarray(expected[role]), atol=1e-4, err_msg=role)
 
 
 def test_truncated_or_corrupt_checkpoint_files_name_the_file(dataset, tmp_path):

@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
-# Local recovery (transport recovery=2) on the 49 LIBERO-Challenge easy-tier episodes (init state 0)
-# that GloVLA failed in the main sweep without recovery; the same episodes (seed, init state, scene).
-#   bash docs/results/recovery/run.sh OUT        (from the repository root)
+# Local recovery on LIBERO-Challenge easy-tier episodes (init state 0) that GloVLA failed without it;
+# the same episodes (seed, init state, scene) again, GloVLA with the recovery settings in TRANSPORT.
+#   bash docs/results/recovery/run.sh OUT [LIST]        (from the repository root)
+# LIST: lines "task scene ..." (default easy0_glovla_failures.txt: the shipped set's 49 failures);
+# TRANSPORT (default "recovery=2"): the --transport settings, e.g. "recovery=2 grasp_check=closed";
+# POLICY (default the shipped set); WORKERS (default 2).
 set -euo pipefail
-OUT=${1:?usage: run.sh OUT}
+OUT=${1:?usage: run.sh OUT [LIST]}
+LIST=${2:-$(dirname "$0")/easy0_glovla_failures.txt}
 G=${GLOVLA:-glovla}
-P=src/glovla/assets/policies/libero_object
+P=${POLICY:-ckpt:src/glovla/assets/policies/libero_object}
 mkdir -p "$OUT"; git rev-parse HEAD >> "$OUT/revision.txt"
+echo "TRANSPORT=${TRANSPORT:-recovery=2} POLICY=$P LIST=$LIST" >> "$OUT/revision.txt"
 while read -r task scenes; do
-  # shellcheck disable=SC2086
-  $G eval --method glovla --policy "ckpt:$P" --suite libero_challenge --tasks "$task" --scenes $scenes \
-    --runs 1 --episodes 1 --transport recovery=2 --workers 2 --out "$OUT" --json > /dev/null || [ $? -eq 3 ]
-done < "$(dirname "$0")/easy0_glovla_failures.txt"
+  # shellcheck disable=SC2086 # TRANSPORT and scenes are lists
+  $G eval --method glovla --policy "$P" --suite libero_challenge --tasks "$task" --scenes $scenes \
+    --runs 1 --episodes 1 --transport ${TRANSPORT:-recovery=2} --workers "${WORKERS:-2}" --out "$OUT" --json > /dev/null \
+    || [ $? -eq 3 ]
+done < "$LIST"

@@ -99,8 +99,10 @@ class ControllerLog:
                 "retries": [dict(r) for r in self.retries], "paths": [dict(p) for p in self.paths]}
 
     def first_budget_exit(self) -> ModeExit | None:
-        """The first exit by a spent step budget (where a failed episode went wrong), or None."""
-        return next((e for e in self.exits if e["guard"] == "budget"), None)
+        """The first exit by a spent step budget (where a failed episode went wrong), or None. A
+        grasp that local recovery's early check found closed on nothing (guard ``closed``) counts
+        as its budget spent: it is the same failure, caught sooner."""
+        return next((e for e in self.exits if e["guard"] in ("budget", "closed")), None)
 
 
 @runtime_checkable

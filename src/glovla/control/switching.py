@@ -26,12 +26,20 @@ control back to the transport controller instead of on:
 | check | when | back to |
 | --- | --- | --- |
 | grasp: no lift | grasp's budget spent without the lift guard | app (re-approach the handoff point, c_hat re-read) |
+| grasp: closed on nothing | ``grasp_check = "closed"``: fingers closed on nothing, no lift (below) | app |
 | transport: object dropped | in trans, the object below rest + lift_margin / 2 | app |
 | place: no success, object in hand | place's budget spent, the object still lifted | trans |
 | place: no success, object dropped | place's budget spent, the object down | app |
 
+With ``grasp_check = "closed"`` a grasp has also failed once the fingers, open at some step of it,
+read within ``EMPTY_GRASP_APERTURE_M`` of closed for ``EMPTY_GRASP_STEPS`` steps in a row.
+A re-approach (any retry into app) aims at the grasp handoff with height ``retry_z_g`` when it is
+set (z_g otherwise).
+
 Each retry is logged in ``retries`` (``t``, ``mode``, ``check``, ``to``); a retry into app
-re-measures the object's resting height. The episode's step limit still bounds everything.
+re-measures the object's resting height. The episode's step limit still bounds everything: a grasp
+that closes on nothing typically does so 30-50 steps into its 100-step budget, so the earlier check
+leaves a retry the steps that waiting for the budget would spend.
 
 Collision-aware transport (beyond the paper; ``TransportConfig.planner = "clearance"``): in app and
 trans the law of Eq. 8 aims at the waypoints of :func:`glovla.control.planning.clearance_path`
@@ -62,6 +70,9 @@ from glovla.constants import (
     BASKET_CENTER,
     EEF_POS,
     EEF_QUAT,
+    EMPTY_GRASP_APERTURE_M,
+    EMPTY_GRASP_STEPS,
+    GRIPPER_QPOS,
     OBJECT_BOUNDS,
     OBJECT_CENTER,
     OBSTACLES,
@@ -78,6 +89,7 @@ from glovla.control.handoff import (
 )
 from glovla.control.planning import PlannerConfig, clearance_path
 from glovla.control.transport import TransportConfig, controller_action, handoff_position, in_handoff_set
+from glovla.gripper import OBSERVED_OPEN_APERTURE_M
 from glovla.policies.base import Policy
 
 
@@ -122,7 +134,7 @@ class HybridPolicy:
     (m), ``center`` (c_hat_j) and ``center_distance`` = ||p_ee - c_hat_j|| (m, Eq. 12's left side),
     and ``guard``, ``"handoff"`` for entry into H_j or ``"budget"``) and ``exits`` (one dict per mode
     exit: ``t``, ``mode`` and the ``guard`` of Eq. 11 that fired: ``"handoff"``, ``"lift"``,
-    ``"success"`` or ``"budget"``).
+    ``"success"`` or ``"budget"``; with recovery also ``"dropped"`` and ``"closed"``).
     """
 
     def __init__(
@@ -169,6 +181,8 @@ class HybridPolicy:
         self._wp = 0
         self._shift: np.ndarray | None = None  # the clearance handoff's shift, chosen on app entry
         self._z_p: float | None = None  # the release place height, chosen on trans entry
+        self._empty_since: int | None = None  # first t of the current run of closed-on-nothing readings
+        self._opened = False  # the fingers have read open in the current grasp
 
     @property
     def done(self) -> bool:
@@ -185,7 +199,10 @@ class HybridPolicy:
     def _target(self, obs: dict) -> np.ndarray:
         """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""
         if self.mode is Mode.APP:
-            return handoff_position(_vec3(obs, OBJECT_CENTER), self.config.delta_o() + self._grasp_shift(obs))
+            delta_o = self.config.delta_o()
+            if self.config.retry_z_g is not None and any(r["to"] == Mode.APP.value for r in self.retries):
+                delta_o[2] = self.config.retry_z_g  # a re-approach: the object is to be grasped again
+            return handoff_position(_vec3(obs, OBJECT_CENTER), delta_o + self._grasp_shift(obs))
         delta_b = self.config.delta_b()
         delta_b[2] = self._place_z(obs)
         return handoff_position(_vec3(obs, BASKET_CENTER), delta_b)
@@ -259,6 +276,8 @@ class HybridPolicy:
         elif self.mode is Mode.GRASP:
             if self._lifted(obs):
                 return "lift"
+            if self._closed_empty(obs):
+                return "closed"
         elif success:
             return "success"
         if self.mode is Mode.TRANS and self._can_retry() and self._dropped(obs):
@@ -273,6 +292,28 @@ class HybridPolicy:
     def _dropped(self, obs: dict) -> bool:
         return bool(_vec3(obs, OBJECT_CENTER)[2] < self.rest_z + 0.5 * self.config.lift_margin)
 
+    def _closed_empty(self, obs: dict) -> bool:
+        """``grasp_check = "closed"`` with a retry left: the fingers, open at some step of this
+        grasp (Sec. III-B's observed-open test; a retry can enter grasp before they have opened
+        again), have since read closed on nothing (max_k |G_t,k| < EMPTY_GRASP_APERTURE_M) for
+        EMPTY_GRASP_STEPS steps in a row."""
+        if self.config.grasp_check != "closed" or not self._can_retry():
+            return False
+        if GRIPPER_QPOS not in obs:
+            raise KeyError(f"grasp_check 'closed' needs obs[{GRIPPER_QPOS!r}], the two finger positions (m)")
+        fingers = np.asarray(obs[GRIPPER_QPOS], dtype=float)
+        if fingers.shape != (2,) or not np.all(np.isfinite(fingers)):
+            raise ValueError(f"observation {GRIPPER_QPOS!r} must be two finite finger positions in m, got {fingers!r}")
+        aperture = float(np.max(np.abs(fingers)))
+        if aperture >= OBSERVED_OPEN_APERTURE_M:
+            self._opened = True  # the fingers opened in this grasp: a closing from now on is pi_g's
+        if not self._opened or aperture >= EMPTY_GRASP_APERTURE_M:
+            self._empty_since = None
+            return False
+        if self._empty_since is None:
+            self._empty_since = self.t
+        return self.t - self._empty_since >= EMPTY_GRASP_STEPS
+
     def _can_retry(self) -> bool:
         return len(self.retries) < self.config.recovery
 
@@ -282,6 +323,8 @@ class HybridPolicy:
             return None
         if self.mode is Mode.GRASP and guard == "budget":
             return Mode.APP, "grasp: no lift"
+        if self.mode is Mode.GRASP and guard == "closed":
+            return Mode.APP, "grasp: closed on nothing"
         if self.mode is Mode.TRANS and guard == "dropped":
             return Mode.APP, "transport: object dropped"
         if self.mode is Mode.PLACE and guard == "budget":
@@ -331,6 +374,7 @@ class HybridPolicy:
             else:
                 self.mode = _NEXT[self.mode]
             self.t_mode = self.t
+            self._empty_since, self._opened = None, False
             self._path = None  # a controller mode plans its own path on entry
             if self.mode is Mode.APP:
                 self._shift = None  # a re-approach chooses its handoff again (the object may have moved)

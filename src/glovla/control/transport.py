@@ -21,6 +21,8 @@ PLANNERS = ("straight", "clearance")
 HANDOFFS = ("fixed", "clearance")
 #: ``TransportConfig.place_height`` values
 PLACE_HEIGHTS = ("fixed", "release", "release_estimated")
+#: How local recovery tells a failed grasp (``TransportConfig.grasp_check``).
+GRASP_CHECKS = ("budget", "closed")
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,14 @@ class TransportConfig:
         n_act: actions executed from each learned-policy chunk before re-querying.
         recovery: retries K of a failed local phase within the episode (0, the paper's switching
             policy, gives up on a spent budget; see :class:`glovla.control.switching.HybridPolicy`).
+        grasp_check: how recovery tells that a grasp failed: ``budget`` (the grasp budget spent
+            without a lift) or ``closed`` (that, or sooner: the fingers closed on nothing,
+            :data:`glovla.constants.EMPTY_GRASP_APERTURE_M`, for
+            :data:`glovla.constants.EMPTY_GRASP_STEPS` steps without a lift). Read only when
+            ``recovery`` > 0.
+        retry_z_g: the grasp handoff's height above the object on a re-approach (a retry into
+            app), m (None: z_g again). A lower start shows pi_g the object from closer, a view
+            with less of the floor around it. Read only when ``recovery`` > 0.
         planner: what the controller's law aims at: ``straight`` (the handoff point itself, the
             paper's Eq. 8) or ``clearance`` (waypoints over the obstacles on the way,
             :mod:`glovla.control.planning`; beyond the paper).
@@ -83,6 +93,8 @@ class TransportConfig:
     lift_margin: float = 0.05
     n_act: int = 8
     recovery: int = 0
+    grasp_check: str = "budget"
+    retry_z_g: float | None = None
     planner: str = "straight"
     handoff: str = "fixed"
     place_height: str = "fixed"
@@ -110,6 +122,12 @@ class TransportConfig:
             raise ValueError(f"TransportConfig.handoff must be one of {HANDOFFS}, got {self.handoff!r}")
         if self.place_height not in PLACE_HEIGHTS:
             raise ValueError(f"TransportConfig.place_height must be one of {PLACE_HEIGHTS}, got {self.place_height!r}")
+        if self.retry_z_g is not None and not (isinstance(self.retry_z_g, (int, float))
+                                               and math.isfinite(self.retry_z_g) and self.retry_z_g > 0):
+            raise ValueError(f"TransportConfig.retry_z_g must be None or a finite height > 0, m; "
+                             f"got {self.retry_z_g!r}")
+        if self.grasp_check not in GRASP_CHECKS:
+            raise ValueError(f"TransportConfig.grasp_check must be one of {GRASP_CHECKS}, got {self.grasp_check!r}")
         if not (isinstance(self.recovery, int) and self.recovery >= 0):
             raise ValueError(f"TransportConfig.recovery must be an int >= 0, got {self.recovery!r}")
 
