@@ -186,3 +186,30 @@ def test_the_release_place_height_carries_a_tall_carton_higher_and_a_can_at_z_p(
         assert rec["error"] is None, rec["traceback"]
         place = [h for h in rec["handoffs"] if h["mode"] == "trans"][0]
         assert place["z_p"] == pytest.approx(z[task], abs=0.003), task
+
+
+def test_recovery_catches_a_grasp_that_closes_on_nothing_from_the_simulated_fingers(sim):
+    """A grasp policy that shuts the gripper at the handoff point, 12 cm above the can: the real
+    finger readings fall under EMPTY_GRASP_APERTURE_M and the closed check retries within a few
+    chunks, not after N_grasp; the oracle's grasp, which closes on the can, is never cut short."""
+    from glovla.constants import EMPTY_GRASP_STEPS
+
+    class ShutAtOnce:
+        def infer(self, obs):
+            return {"actions": np.tile([0, 0, 0, 0, 0, 0, 1.0], (8, 1))}
+
+        def reset(self):
+            pass
+
+    transport = TransportConfig(recovery=1, grasp_check="closed")
+    policies = {**_oracles(sim), "grasp": ShutAtOnce()}
+    rec = run_episode(sim, "alphabet_soup", 0, policies, EpisodeConfig(method="glovla", transport=transport,
+                                                                        max_steps=90))
+    assert rec["error"] is None
+    grasp_entry = next(e["t"] for e in rec["exits"] if e["mode"] == "app")
+    retry = rec["retries"][0]
+    assert retry["check"] == "grasp: closed on nothing" and retry["to"] == "app"
+    assert EMPTY_GRASP_STEPS < retry["t"] - grasp_entry < 40 < transport.N_grasp
+    held = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla", transport=transport,
+                                                                             max_steps=60))
+    assert [e["guard"] for e in held["exits"]][:2] == ["handoff", "lift"] and held["retries"] == []
