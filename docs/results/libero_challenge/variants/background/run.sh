@@ -15,7 +15,10 @@
 # states 0-4); looks_both, challenge_both, clean5_both: GloVLA alone with both handoffs where the
 # demos are (--transport handoff=clearance place_height=release; FullVLA has no handoff, so its
 # records of the stages above pair with them). WORKERS (default 2) sets the processes of demos,
-# masks and eval.
+# masks and eval. snapshot: the challenge stage's records so far, gzipped next to this script
+# (challenge_partial.jsonl.gz, to commit at the end of a session); the challenge stage starts from
+# that file when OUT has no records of its own (a fresh machine), and resumes (records name the
+# checkpoints by path: the same OUT, /work/glovla_runs/bg here).
 #
 # Cost on 2 free cores (estimate): demos ~90 min (500 x ~20 s / 2; 2.3 h measured with other work on the
 # cores), masks ~30 min (85k steps x 2 segmentation renders x ~20 ms / 2), training ~60 min (the three
@@ -58,7 +61,14 @@ for stage in $STAGES; do
     clean1) eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10 --workers "$W" ;;
     easy0) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1 --workers "$W" ;;
     clean5) eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
-    challenge) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --runs 1 --episodes 5 --workers "$W" ;;
+    challenge)
+      R="$OUT/eval/challenge/records.jsonl" S="$(dirname "$0")/challenge_partial.jsonl.gz"
+      if [ ! -s "$R" ] && [ -f "$S" ]; then mkdir -p "$(dirname "$R")"; zcat "$S" > "$R.tmp" && mv "$R.tmp" "$R"; fi
+      eval_both --out "$OUT/eval/challenge" --suite libero_challenge --runs 1 --episodes 5 --workers "$W" ;;
+    snapshot)
+      S="$(dirname "$0")/challenge_partial.jsonl.gz"
+      gzip -c "$OUT/eval/challenge/records.jsonl" > "$S.tmp" && mv "$S.tmp" "$S"
+      echo "$(zcat "$S" | wc -l) records -> $S" ;;
     looks_both) glovla_both --out "$OUT/eval/looks_both" --suite validation_looks --runs 1 --episodes 2 ;;
     challenge_both) glovla_both --out "$OUT/eval/challenge_both" --suite libero_challenge --runs 1 --episodes 5 ;;
     clean5_both) glovla_both --out "$OUT/eval/clean_both" --runs 5 --episodes 10 ;;
