@@ -276,22 +276,6 @@ def test_the_closed_check_retries_a_grasp_whose_fingers_closed_on_nothing_before
     assert held.mode == "grasp" and held.retries == []
 
 
-def test_a_re_approach_hands_over_only_once_the_fingers_read_open_again():
-    low = (0.0, 0.0, 0.04)
-    shut = {GRIPPER_QPOS: np.array([0.001, -0.001])}
-    policy, grasp, _ = make(N_grasp=2, recovery=1)
-    step(policy, {**obs(AT_OBJECT), **shut})  # the first approach: handed over whatever the fingers read
-    assert policy.mode == "grasp"
-    step(policy, obs(low))
-    step(policy, obs(low))  # budget spent -> app
-    assert policy.mode == "app"
-    for _ in range(3):
-        step(policy, {**obs(AT_OBJECT), **shut})  # in H_o, fingers still shut: the controller holds on
-    assert policy.mode == "app" and len(grasp.prompts) == 1
-    a = step(policy, {**obs(AT_OBJECT), GRIPPER_QPOS: np.array([0.021, -0.021])})  # observed open: pi_g
-    assert policy.mode == "grasp" and len(grasp.prompts) == 2 and a[0] == 0.5
-
-
 def test_a_re_approach_aims_at_retry_z_g_above_the_object():
     low = (0.0, 0.0, 0.04)
     policy, _, _ = make(N_grasp=2, recovery=1, retry_z_g=0.06)  # object center at z 0.02, z_g 0.10
@@ -322,7 +306,7 @@ def test_the_closed_check_is_off_by_default_and_its_setting_is_checked():
     step(policy, obs(AT_OBJECT))
     o = obs((0.0, 0.0, 0.04))
     del o[GRIPPER_QPOS]
-    with pytest.raises(KeyError, match="local recovery needs"):
+    with pytest.raises(KeyError, match="grasp_check .closed. needs"):
         policy.advance(o)
 
 

@@ -33,9 +33,8 @@ control back to the transport controller instead of on:
 
 With ``grasp_check = "closed"`` a grasp has also failed once the fingers, open at some step of it,
 read within ``EMPTY_GRASP_APERTURE_M`` of closed for ``EMPTY_GRASP_STEPS`` steps in a row.
-A re-approach (any retry into app) hands over to pi_g only once the fingers read open again
-(Sec. III-B's observed-open test, as at the start of every grasp clip), and aims at the grasp
-handoff with height ``retry_z_g`` when it is set (z_g otherwise).
+A re-approach (any retry into app) aims at the grasp handoff with height ``retry_z_g`` when it is
+set (z_g otherwise).
 
 Each retry is logged in ``retries`` (``t``, ``mode``, ``check``, ``to``); a retry into app
 re-measures the object's resting height. The episode's step limit still bounds everything: a grasp
@@ -272,7 +271,7 @@ class HybridPolicy:
     def _guard(self, obs: dict, success: bool) -> str | None:
         """Which guard of Eq. 11 fires for the current mode at time t, or None."""
         if self.mode in (Mode.APP, Mode.TRANS):
-            if in_handoff_set(_vec3(obs, EEF_POS), self._target(obs), self.config.epsilon) and self._ready(obs):
+            if in_handoff_set(_vec3(obs, EEF_POS), self._target(obs), self.config.epsilon):
                 return "handoff"
         elif self.mode is Mode.GRASP:
             if self._lifted(obs):
@@ -293,24 +292,6 @@ class HybridPolicy:
     def _dropped(self, obs: dict) -> bool:
         return bool(_vec3(obs, OBJECT_CENTER)[2] < self.rest_z + 0.5 * self.config.lift_margin)
 
-    def _ready(self, obs: dict) -> bool:
-        """Whether the hand may be handed to pi_g: always on the first approach; on a re-approach
-        (a retry into app) only once the fingers read open again (Sec. III-B's observed-open test),
-        as at the start of every grasp clip. A hand still closing from the failed grasp would show
-        pi_g a shut gripper, and it grasps at nothing again."""
-        if self.mode is not Mode.APP or not any(r["to"] == Mode.APP.value for r in self.retries):
-            return True
-        return bool(observed_open(self._fingers(obs)))
-
-    def _fingers(self, obs: dict) -> np.ndarray:
-        """The two finger positions G_t, (2,) m."""
-        if GRIPPER_QPOS not in obs:
-            raise KeyError(f"local recovery needs obs[{GRIPPER_QPOS!r}], the two finger positions (m)")
-        fingers = np.asarray(obs[GRIPPER_QPOS], dtype=float)
-        if fingers.shape != (2,) or not np.all(np.isfinite(fingers)):
-            raise ValueError(f"observation {GRIPPER_QPOS!r} must be two finite finger positions in m, got {fingers!r}")
-        return fingers
-
     def _closed_empty(self, obs: dict) -> bool:
         """``grasp_check = "closed"`` with a retry left: the fingers, open at some step of this
         grasp (Sec. III-B's observed-open test; a retry can enter grasp before they have opened
@@ -318,7 +299,11 @@ class HybridPolicy:
         EMPTY_GRASP_STEPS steps in a row."""
         if self.config.grasp_check != "closed" or not self._can_retry():
             return False
-        fingers = self._fingers(obs)
+        if GRIPPER_QPOS not in obs:
+            raise KeyError(f"grasp_check 'closed' needs obs[{GRIPPER_QPOS!r}], the two finger positions (m)")
+        fingers = np.asarray(obs[GRIPPER_QPOS], dtype=float)
+        if fingers.shape != (2,) or not np.all(np.isfinite(fingers)):
+            raise ValueError(f"observation {GRIPPER_QPOS!r} must be two finite finger positions in m, got {fingers!r}")
         aperture = float(np.max(np.abs(fingers)))
         if observed_open(fingers):
             self._opened = True  # the fingers opened in this grasp: a closing from now on is pi_g's
