@@ -37,9 +37,9 @@ A re-approach (any retry into app) aims at the grasp handoff with height ``retry
 set (z_g otherwise).
 
 Each retry is logged in ``retries`` (``t``, ``mode``, ``check``, ``to``); a retry into app
-re-measures the object's resting height. The episode's step limit still bounds everything: a grasp
-that closes on nothing typically does so 30-50 steps into its 100-step budget, so the earlier check
-leaves a retry the steps that waiting for the budget would spend.
+re-measures the object's resting height. The episode's step limit still bounds everything: the
+traced grasps that closed on nothing did so 32-52 steps into their 100-step budget, so the earlier
+check leaves a retry the steps that waiting for the budget would spend.
 
 Collision-aware transport (beyond the paper; ``TransportConfig.planner = "clearance"``): in app and
 trans the law of Eq. 8 aims at the waypoints of :func:`glovla.control.planning.clearance_path`

@@ -61,8 +61,8 @@ class TransportConfig:
             :data:`glovla.constants.EMPTY_GRASP_STEPS` steps without a lift). Read only when
             ``recovery`` > 0.
         retry_z_g: the grasp handoff's height above the object on a re-approach (a retry into
-            app), m (None: z_g again). A lower start shows pi_g the object from closer, a view
-            with less of the floor around it. Read only when ``recovery`` > 0.
+            app), m (None: z_g again). Read only when ``recovery`` > 0; 0.08 m was tried and
+            recovered fewer grasps than z_g (docs/results/recovery/).
         planner: what the controller's law aims at: ``straight`` (the handoff point itself, the
             paper's Eq. 8) or ``clearance`` (waypoints over the obstacles on the way,
             :mod:`glovla.control.planning`; beyond the paper).
