@@ -33,8 +33,8 @@ data: $(STAMP)
 # so a file's fixtures are built once); TEST_WORKERS=0 runs them in this process.
 test: data
 	$(VENV)/bin/ruff check src tests benchmarks
-	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m "not sim" -n $(TEST_WORKERS) --dist loadfile
-	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m sim -n $(TEST_WORKERS) --dist loadfile
+	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m "not sim" -n $(TEST_WORKERS) --dist loadfile --durations=15
+	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m sim -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # fault injection only (also part of `make test`): full disk, read-only output, killed runs, bad servers
 faults: $(STAMP)

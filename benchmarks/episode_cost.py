@@ -2,7 +2,8 @@
 
     python benchmarks/episode_cost.py [--tasks alphabet_soup milk] [--episodes 3] [--image-size 128]
 
-Both methods use privileged stand-in policies that return one action per query (H = 1), so the
+Both methods use privileged stand-in policies that return one action per query (H = 1) and are
+given the camera frames a learned policy would read (``reads_pixels=True``), so the
 learned part is queried on every step it controls: GloVLA's local policies only in grasp and
 place (the transport controller needs no pixels), FullVLA's policy on every step. The printed
 ratios isolate what the runner saves by rendering only when a learned policy is queried. With a
@@ -36,10 +37,10 @@ def main() -> None:
         for i in range(args.episodes):
             for method in ("glovla", "fullvla"):  # interleaved, same init state
                 if method == "glovla":
-                    pol = {"grasp": OracleLocalPolicy(sim, "grasp", seed=i),
-                           "place": OracleLocalPolicy(sim, "place", seed=i)}
+                    pol = {"grasp": OracleLocalPolicy(sim, "grasp", seed=i, reads_pixels=True),
+                           "place": OracleLocalPolicy(sim, "place", seed=i, reads_pixels=True)}
                 else:
-                    pol = {"full": ScriptedExpert(sim, seed=i)}
+                    pol = {"full": ScriptedExpert(sim, seed=i, reads_pixels=True)}
                 rows[method].append(run_episode(sim, task, i, pol, EpisodeConfig(method=method)))
     print(f"{len(args.tasks)} tasks x {args.episodes} init states, {args.image_size}px, H = 1 stand-in policies")
     print(f"{'method':<8} {'success':>8} {'steps':>7} {'queries':>8} {'renders':>8} {'wall s':>8}")

@@ -84,3 +84,23 @@ def test_both_controllers_implement_the_controller_protocol():
         build_controller("glovla", get_task("ketchup"), {"grasp": p}, TransportConfig())
     with pytest.raises(ValueError, match="unknown method"):
         build_controller("other", get_task("ketchup"), {}, TransportConfig())
+
+
+def test_a_policy_that_reads_no_pixels_is_queried_without_them():
+    class _StateOnly(_Counting):
+        reads_pixels = False
+
+    b, plain = ChunkBroker(_StateOnly(horizon=2), n_act=2), ChunkBroker(_Counting(horizon=2), n_act=2)
+    assert b.empty and not b.needs_pixels  # a query is due, but not of images
+    assert plain.empty and plain.needs_pixels
+    plain.next({PROMPT: "x"}, "y")
+    assert not plain.needs_pixels  # one action queued: no query, no frame
+
+    class _NoAttribute:  # the bare protocol: reads pixels unless it says otherwise
+        def infer(self, obs):
+            return {"actions": np.zeros((1, 7))}
+
+        def reset(self):
+            pass
+
+    assert ChunkBroker(_NoAttribute(), n_act=1).needs_pixels

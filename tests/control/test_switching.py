@@ -410,3 +410,14 @@ def test_the_release_place_height_is_set_by_the_object_in_hand_on_entry_into_tra
         p, _, _ = make(place_height="release")
         step(p, obs(AT_OBJECT))
         step(p, obs((0.0, 0.0, 0.2), LIFTED))
+
+
+def test_local_policies_that_read_no_pixels_need_no_frame():
+    policy, grasp, _ = make()
+    grasp.reads_pixels = False  # read by the broker when the hybrid policy is built
+    policy = HybridPolicy(grasp, FakePolicy(-0.5), TransportConfig(**SCENE_CONFIG), L_G, L_P)
+    policy.reset(obs())
+    policy.advance(obs(AT_OBJECT))
+    assert policy.mode == "grasp" and not policy.needs_pixels()
+    policy.act(obs(AT_OBJECT))
+    assert grasp.prompts == [L_G]  # queried all the same

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from glovla import constants as K
 from glovla.control.transport import TransportConfig, coverage_bound
 from glovla.evaluation.episode import EpisodeConfig, run_episode
 from glovla.expert import ScriptedExpert
@@ -11,12 +12,13 @@ from glovla.policies.oracle import OracleLocalPolicy
 pytestmark = pytest.mark.sim
 
 
-def _oracles(sim):
-    return {"grasp": OracleLocalPolicy(sim, "grasp", seed=1), "place": OracleLocalPolicy(sim, "place", seed=1)}
+def _oracles(sim, reads_pixels=False):
+    return {r: OracleLocalPolicy(sim, r, seed=1, reads_pixels=reads_pixels) for r in ("grasp", "place")}
 
 
 def test_glovla_with_oracle_local_policies_runs_all_four_modes(sim):
-    rec = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla"))
+    # stand-ins that cost a learned policy's frames: the runner renders for them as for a VLA
+    rec = run_episode(sim, "alphabet_soup", 0, _oracles(sim, reads_pixels=True), EpisodeConfig(method="glovla"))
     assert rec["error"] is None and rec["success"], rec
     assert [m for _, m in rec["mode_timeline"]] == ["app", "grasp", "trans", "place"]
     spm = rec["steps_per_mode"]
@@ -30,6 +32,11 @@ def test_glovla_with_oracle_local_policies_runs_all_four_modes(sim):
             delta = cfg.delta_o() if h["mode"] == "app" else cfg.delta_b()
             assert h["error"] <= cfg.epsilon
             assert h["center_distance"] <= coverage_bound(cfg.epsilon, 0.0, delta) + 1e-9
+    # the oracle as it is by default reads no pixels: the same episode without a single frame
+    bare = run_episode(sim, "alphabet_soup", 0, _oracles(sim), EpisodeConfig(method="glovla"))
+    assert bare["renders"] == 0 and bare["policy_queries"] == rec["policy_queries"]
+    for key in ("success", "steps", "steps_per_mode", "mode_timeline", "handoffs", "contacts"):
+        assert bare[key] == rec[key], key
 
 
 def test_fullvla_runs_one_policy_with_the_original_instruction(sim):
@@ -37,14 +44,20 @@ def test_fullvla_runs_one_policy_with_the_original_instruction(sim):
 
     class Spy(ScriptedExpert):
         def infer(self, obs):
-            seen.append(obs["prompt"])
+            seen.append((obs["prompt"], K.IMAGE in obs, K.WRIST_IMAGE in obs))
             return super().infer(obs)
 
     rec = run_episode(sim, "milk", 1, {"full": Spy(sim, seed=3)}, EpisodeConfig(method="fullvla"))
     assert rec["success"] and rec["error"] is None
     assert rec["steps_per_mode"] == {"full": rec["steps"]}
-    assert rec["policy_queries"] == rec["steps"] and rec["renders"] == 2 * rec["steps"]
-    assert set(seen) == {"pick up the milk and place it in the basket"}
+    # the expert reads the simulator's state, not pixels: queried every step, no frame rendered
+    assert rec["policy_queries"] == rec["steps"] and rec["renders"] == 0
+    assert set(seen) == {("pick up the milk and place it in the basket", False, False)}
+    seen.clear()
+    rec = run_episode(sim, "milk", 1, {"full": Spy(sim, seed=3, reads_pixels=True)}, EpisodeConfig(method="fullvla",
+                      max_steps=10))
+    assert rec["policy_queries"] == 10 and rec["renders"] == 20  # two cameras per query
+    assert set(seen) == {("pick up the milk and place it in the basket", True, True)}
 
 
 def test_fullvla_chunks_execute_n_act_actions_per_query(sim):

@@ -75,13 +75,14 @@ def test_a_pair_demo_is_cut_into_one_grasp_and_one_place_clip_per_target(tmp_pat
     from glovla.extraction.rules import ExtractionConfig
     from glovla.policies.vla.data import load_episodes
 
-    pair = "milk+cream_cheese"  # the expert's first try succeeds here (init state 0), so one episode is run
-    path, _ = generate_demos(pair, 1, tmp_path / "demos", image_size=32, seed=0, progress=False)
+    pair = "tomato_sauce+milk"  # the expert's first try succeeds here (init state 0, 253 steps): one episode
+    path, results = generate_demos(pair, 1, tmp_path / "demos", image_size=32, seed=0, progress=False)
+    assert [r["success"] for r in results] == [True]
     # r_b 0.30 m as the shipped clips: the hand places the tall milk carton at its basket point
     # more than 0.20 m from the basket's center, so with 0.20 m its place clip would not exist
     m = extract([path], tmp_path / "clips", ExtractionConfig(r_b=0.30), progress=False)
     rows = m["demos"]
-    assert [r["target"] for r in rows] == ["milk_1", "cream_cheese_1"] and all(r["retained"] for r in rows)
+    assert [r["target"] for r in rows] == ["tomato_sauce_1", "milk_1"] and all(r["retained"] for r in rows)
     (a0, b0), (a1, b1) = rows[0]["segment"], rows[1]["segment"]
     assert a0 == 0 and b0 == a1 and a1 < b1
     for r in rows:  # each clip lies inside its own target's segment
@@ -89,11 +90,11 @@ def test_a_pair_demo_is_cut_into_one_grasp_and_one_place_clip_per_target(tmp_pat
         assert a <= r["t_g0"] < r["t_g1"] <= r["t_p0"] < r["t_p1"] <= b
     with h5py.File(tmp_path / "clips/grasp_clips.hdf5", "r") as f:
         assert [f[f"data/demo_{i}"].attrs["instruction"] for i in range(2)] == \
-            ["pick up the milk", "pick up the cream cheese"]
+            ["pick up the tomato sauce", "pick up the milk"]
         # the second grasp starts where the first object's place ended: the hand comes from the basket
         assert f["data/demo_1"].attrs["t0"] >= rows[0]["t_p1"]
     ep = load_episodes([path])  # a FullVLA trains on the whole pair demo, with the pair's instruction
-    assert ep.instructions == ["put both the milk and the cream cheese box in the basket"]
+    assert ep.instructions == ["put both the tomato sauce and the milk in the basket"]
 
 
 def test_libero_10_s_own_basket_task_loads_with_its_goal_and_the_expert_solves_it(sim):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from glovla.constants import PROMPT
-from glovla.policies.base import Policy, check_actions
+from glovla.policies.base import Policy, check_actions, reads_pixels
 
 
 class ChunkBroker:
@@ -32,6 +32,7 @@ class ChunkBroker:
         self.policy = policy
         self.n_act = n_act
         self.who = who
+        self.reads_pixels = reads_pixels(policy)
         self._queue: list[np.ndarray] = []
 
     def reset(self) -> None:
@@ -47,6 +48,11 @@ class ChunkBroker:
     def empty(self) -> bool:
         """True when the next :meth:`next` queries the policy (and so needs the pixels)."""
         return not self._queue
+
+    @property
+    def needs_pixels(self) -> bool:
+        """True when the next :meth:`next` queries a policy that reads the camera images."""
+        return self.reads_pixels and not self._queue
 
     def next(self, obs: dict, prompt: str) -> tuple[np.ndarray, bool]:
         """The next action, (7,), and whether the policy was queried for it.

@@ -46,7 +46,7 @@ class FullVLAController:
         return self.mode
 
     def needs_pixels(self) -> bool:
-        return self._broker.empty
+        return self._broker.needs_pixels
 
     def act(self, obs: dict) -> np.ndarray:
         action, queried = self._broker.next(obs, self.instruction)

@@ -190,11 +190,12 @@ class HybridPolicy:
         return self.mode is Mode.END
 
     def needs_pixels(self) -> bool:
-        """True iff the next :meth:`act` queries a local policy (learned mode, empty action queue).
+        """True iff the next :meth:`act` queries a local policy (learned mode, empty action queue)
+        that reads the camera images.
 
         Call it after :meth:`advance`, which may have just entered a learned mode.
         """
-        return self.mode in _LEARNED and self._brokers[self.mode].empty
+        return self.mode in _LEARNED and self._brokers[self.mode].needs_pixels
 
     def _target(self, obs: dict) -> np.ndarray:
         """The current controller target p^h_j (Eq. 7) for app (j = o) or trans (j = b), (3,) m."""

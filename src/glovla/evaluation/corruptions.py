@@ -32,6 +32,7 @@ from types import MappingProxyType
 import numpy as np
 
 from glovla import constants as K
+from glovla.policies.base import reads_pixels
 
 
 def _gain(img, g):
@@ -124,6 +125,7 @@ class CorruptedView:
         if name not in CORRUPTIONS:
             raise ValueError(f"unknown corruption {name!r}; valid: {', '.join(CORRUPTIONS)}")
         self.policy, self.name = policy, name
+        self.reads_pixels = reads_pixels(policy)
 
     def infer(self, obs: dict) -> dict:
         return self.policy.infer(corrupt(obs, self.name))

@@ -114,11 +114,17 @@ class ScriptedExpert(BasePolicy):
         sim: the :class:`~glovla.sim.LiberoSim` it acts in (read for object and basket boxes).
         seed: seeds the per-episode variation; ``reset(seed)`` may change it.
         config: :class:`ExpertConfig`.
+        reads_pixels: whether the episode runner renders the camera images for each query
+            (:class:`~glovla.policies.base.Policy`). The expert never reads them (``False``);
+            ``True`` makes it a stand-in that costs a learned policy's frames (a benchmark that
+            counts renders).
     """
 
-    def __init__(self, sim, seed: int = 0, config: ExpertConfig | None = None, start_phase: str = "via"):
+    def __init__(self, sim, seed: int = 0, config: ExpertConfig | None = None, start_phase: str = "via",
+                 reads_pixels: bool = False):
         if start_phase not in _PHASES:
             raise ValueError(f"start_phase must be one of {_PHASES}, got {start_phase!r}")
+        self.reads_pixels = bool(reads_pixels)
         self.sim = sim
         self.config = config or ExpertConfig()
         self.seed = int(seed)

@@ -16,7 +16,14 @@ from glovla.constants import ACTION_DIM
 
 @runtime_checkable
 class Policy(Protocol):
-    """Anything with ``infer`` and ``reset``."""
+    """Anything with ``infer`` and ``reset``.
+
+    A policy may also have a ``reads_pixels`` attribute (bool; absent means ``True``): ``False``
+    says that ``infer`` never reads the camera images (``obs["image"]``, ``obs["wrist_image"]``),
+    as for the privileged scripted expert, which reads the simulator's state. The episode runner
+    then queries it without rendering a frame (~65 ms each on a software renderer). Every learned
+    policy and remote client reads pixels.
+    """
 
     def infer(self, obs: dict) -> dict[str, Any]:
         """Return ``{"actions": array (H, 7)}`` (plus optional extra keys, e.g. timing)."""
@@ -28,11 +35,18 @@ class Policy(Protocol):
 class BasePolicy(abc.ABC):
     """Convenience base class; subclasses implement :meth:`infer` and, if stateful, :meth:`reset`."""
 
+    reads_pixels: bool = True  #: whether :meth:`infer` reads the camera images (see :class:`Policy`)
+
     @abc.abstractmethod
     def infer(self, obs: dict) -> dict[str, Any]: ...
 
     def reset(self) -> None:  # noqa: B027 - stateless policies need no reset
         pass
+
+
+def reads_pixels(policy) -> bool:
+    """Whether ``policy``'s ``infer`` reads the camera images: its ``reads_pixels``, ``True`` if absent."""
+    return bool(getattr(policy, "reads_pixels", True))
 
 
 def check_actions(actions, who: str = "policy") -> np.ndarray:

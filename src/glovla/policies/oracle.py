@@ -21,12 +21,16 @@ class OracleLocalPolicy(BasePolicy):
         sim: the :class:`~glovla.sim.LiberoSim` the episode runs in (privileged state).
         phase: ``"grasp"`` or ``"place"``.
         seed: seed of the expert's variation.
+        reads_pixels: as :class:`~glovla.expert.scripted.ScriptedExpert`'s: ``False`` (the oracle
+            reads the simulator's state), ``True`` for a stand-in that costs a learned policy's frames.
     """
 
-    def __init__(self, sim, phase: str, seed: int = 0, config: ExpertConfig | None = None):
+    def __init__(self, sim, phase: str, seed: int = 0, config: ExpertConfig | None = None,
+                 reads_pixels: bool = False):
         if phase not in _START:
             raise ValueError(f"phase must be one of {sorted(_START)}, got {phase!r}")
         self.phase = phase
+        self.reads_pixels = bool(reads_pixels)
         self._expert = ScriptedExpert(sim, seed=seed, config=config, start_phase=_START[phase])
 
     def reset(self) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from glovla.policies.base import BasePolicy, Policy
+from glovla.policies.base import BasePolicy, Policy, reads_pixels
 
 
 class TimedPolicy(BasePolicy):
@@ -12,6 +12,7 @@ class TimedPolicy(BasePolicy):
 
     def __init__(self, policy: Policy):
         self.policy = policy
+        self.reads_pixels = reads_pixels(policy)
         self.queries = 0
         self.seconds = 0.0
 
