@@ -59,14 +59,19 @@ def test_a_noisy_episode_records_its_error_at_each_handoff(sim):
     assert clean["localizer"] is None and "localization_error" not in clean["handoffs"][0]
 
 
-def test_learned_localizer_frames_label_what_the_camera_sees(sim):
+def test_learned_localizer_frames_label_what_the_camera_sees(sim, monkeypatch):
     from glovla.localization import frames as fr
 
     classes = fr.suite_classes(range(10))
     assert len(classes) == 11 and "basket" in classes and "alphabet_soup" in classes
     base = sim.reset("butter", 0)
+    steps = []
+    real_step = sim.step
+    monkeypatch.setattr(sim, "step", lambda a: (steps.append(1), real_step(a))[1])
     d = fr.render_shard(sim, "butter", "clean", classes, fr.FrameConfig(train_states=1, per_state=3, max_steps=60))
+    monkeypatch.undo()
     assert d["image"].shape == (3, 128, 128, 3) and d["t"][0] == 0
+    assert len(steps) == max(d["t"]) < 59  # the expert stops at the last capture, not at max_steps
     # the layout was perturbed: the target starts elsewhere than the official init state puts it
     butter = classes.index("butter")
     assert np.linalg.norm(d["center"][0, butter, :2] - base[K.OBJECT_CENTER][:2]) > 1e-3

@@ -187,7 +187,7 @@ def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) 
                     out[key].append(lab[key])
                 out["task"].append(task.index)
                 out["t"].append(t)
-            if sim.success():
+            if sim.success() or t >= max(when):  # nothing left to capture in this episode
                 break
             sim.step(expert.infer(obs)["actions"][0])
             obs = sim.observe()
