@@ -1,7 +1,7 @@
 """Feasibility of LIBERO-Challenge: the privileged scripted expert on every scene x task pair.
 
 A scene is feasible for a task when the expert succeeds on >= 90 % of the init states tried
-(issue 5's bar). One job is one (scene, task) pair over a list of init states, so a worker builds
+(the bar the benchmark is built to). One job is one (scene, task) pair over a list of init states, so a worker builds
 each pair's environment once. Results are appended, one JSON line per episode with fsync, to
 ``OUT/feasibility.jsonl``; rerunning the same command skips what is recorded.
 """
