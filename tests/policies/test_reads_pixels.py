@@ -26,3 +26,10 @@ def test_wrappers_say_what_the_wrapped_policy_reads():
     expert = ScriptedExpert(sim=None)
     assert not reads_pixels(TimedPolicy(expert)) and reads_pixels(TimedPolicy(_Zero()))
     assert not reads_pixels(CorruptedView(expert, "blur")) and reads_pixels(CorruptedView(_Zero(), "blur"))
+
+
+def test_the_privileged_specs_make_policies_that_read_no_pixels():
+    from glovla.policies.factory import make_policies
+
+    assert [reads_pixels(p) for p in make_policies("glovla", "oracle", sim=None).values()] == [False, False]
+    assert [reads_pixels(p) for p in make_policies("fullvla", "expert", sim=None).values()] == [False]
