@@ -20,7 +20,8 @@
 # that file when OUT has no records of its own (a fresh machine), and resumes (records name the
 # checkpoints by path: the same OUT, /work/glovla_runs/bg here).
 #
-# Cost on 2 free cores (estimate): demos ~2.5 h (~18 s a demo with 2 workers, measured on free cores;
+# Cost on 2 free cores (estimate): demos ~1 h (~7-8 s a demo with 2 workers: chocolate pudding's and
+# orange juice's 50 each took 6-7 min on free cores, 2026-12-21; 18-26 s with other jobs on the cores;
 # 87 % of it the two camera frames per step), masks ~30 min (85k steps x 2 segmentation renders x ~20 ms / 2), training ~60 min (the three
 # side by side, 3 x 3000 steps at ~0.4 s of a core each), looks and looks_main ~15 min each, clean1 ~10
 # min, easy0 ~25 min, clean5 ~45 min, challenge ~4.5 h.
