@@ -9,9 +9,9 @@ states, then writes the tables and the HTML report. ``--from-scratch`` first mak
 demos -> clip extraction -> training of the three policies, with a small budget, so the whole
 pipeline runs in minutes (its policies are weaker than the shipped ones).
 
-Shipped policy sets (``--policies``): ``libero_object`` (the robust recipe, the default) and
-``libero_object_plain`` (the same demos and training, random-shift augmentation only: the
-recipe ablation).
+Shipped policy sets (``--policies``): ``libero_object`` (the ``robust_bg`` recipe: the robust
+recipe plus background replacement; the default) and ``libero_object_plain`` (the same demo
+episodes and training, random-shift augmentation only: the recipe ablation).
 """
 
 from __future__ import annotations
@@ -59,8 +59,8 @@ class MainJobConfig:
         run: tasks (each evaluated on every scene), init states per scene (0 .. episodes - 1,
             the same for both methods), evaluation workers, base seed (of demos, training and
             episodes) and output directory (records are resumed if it already holds some).
-        policies: the shipped policy set (libero_object: robust recipe; libero_object_plain: random
-            shift only); ignored with from_scratch.
+        policies: the shipped policy set (libero_object: robust_bg recipe; libero_object_plain:
+            random shift only); ignored with from_scratch.
         scenes: clean and/or challenge scene ids.
         videos: episodes per scene recorded as GIFs for the report (first task only: a frame
             per step costs a render).
