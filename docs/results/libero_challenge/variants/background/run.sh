@@ -15,10 +15,12 @@
 # states 0-4); looks_both, challenge_both, clean5_both: GloVLA alone with both handoffs where the
 # demos are (--transport handoff=clearance place_height=release; FullVLA has no handoff, so its
 # records of the stages above pair with them). WORKERS (default 2) sets the processes of demos,
-# masks and eval. snapshot: the challenge stage's records so far, gzipped next to this script
-# (challenge_partial.jsonl.gz, to commit at the end of a session); the challenge stage starts from
-# that file when OUT has no records of its own (a fresh machine), and resumes (records name the
-# checkpoints by path: the same OUT, /work/glovla_runs/bg here).
+# masks and eval. snapshot: the clean5 and challenge stages' records so far, gzipped next to this
+# script (clean5_partial.jsonl.gz, challenge_partial.jsonl.gz, and partial.sha256 with the sha256
+# of OUT/ckpt's three models; to commit at the end of a session); on a fresh machine each stage
+# starts from its file when OUT has no records of its own, and resumes - only if OUT/ckpt holds
+# the same weights (the records name the checkpoints by path, the same OUT, /work/glovla_runs/bg
+# here, which a rebuild shares: its weights are not the same).
 #
 # Cost on 2 free cores (estimate): demos ~1 h (~7-8 s a demo with 2 workers: chocolate pudding's and
 # orange juice's 50 each took 6-7 min on free cores, 2026-12-21; 18-26 s with other jobs on the cores;
@@ -32,7 +34,7 @@ STAGES=${*:-demos masks train looks looks_main clean1 easy0 clean5 challenge}
 G=${GLOVLA:-glovla}
 W=${WORKERS:-2}
 mkdir -p "$OUT"
-git rev-parse HEAD >> "$OUT/revision.txt"
+[ "$STAGES" = snapshot ] || git rev-parse HEAD >> "$OUT/revision.txt"  # the revision of every run but a snapshot
 TASKS="alphabet_soup cream_cheese salad_dressing bbq_sauce ketchup tomato_sauce butter milk chocolate_pudding orange_juice"
 TRAIN_FLAGS="--augment robust_bg"
 . "$(dirname "$0")/../../../lib.sh"
@@ -41,6 +43,18 @@ glovla_both() {  # GloVLA with both handoffs; exit 3 (some errors) is kept going
   $G eval --method glovla --policy "grasp=ckpt:$P/grasp,place=ckpt:$P/place" \
     --transport handoff=clearance place_height=release --workers "$W" "$@" || rc=$?
   [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc
+}
+HERE="$(cd "$(dirname "$0")" && pwd)"
+weights() { (cd "$OUT/ckpt" && sha256sum grasp/model.safetensors place/model.safetensors full/model.safetensors); }
+seed() {  # seed STAGE DIR: a fresh OUT starts from the committed partial records of the same weights
+  local R="$OUT/eval/$2/records.jsonl" S="$HERE/$1_partial.jsonl.gz"
+  [ ! -s "$R" ] && [ -f "$S" ] || return 0
+  if ! diff -q <(weights) "$HERE/partial.sha256" >/dev/null; then
+    echo "run.sh: $S was made with other weights than $OUT/ckpt holds (partial.sha256); not seeding" >&2
+    return 0
+  fi
+  mkdir -p "$(dirname "$R")"; zcat "$S" > "$R.tmp" && mv "$R.tmp" "$R"
+  echo "seeded $R with $(wc -l < "$R") records from $S"
 }
 for stage in $STAGES; do
   echo "== stage $stage ($(date -u +%H:%M:%S))"
@@ -61,15 +75,18 @@ for stage in $STAGES; do
       [ $rc -eq 0 ] || [ $rc -eq 3 ] || exit $rc ;;
     clean1) eval_both --out "$OUT/eval/clean" --runs 1 --episodes 10 --workers "$W" ;;
     easy0) eval_both --out "$OUT/eval/challenge" --suite libero_challenge --scenes easy --runs 1 --episodes 1 --workers "$W" ;;
-    clean5) eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
+    clean5) seed clean5 clean; eval_both --out "$OUT/eval/clean" --runs 5 --episodes 10 --workers "$W" ;;
     challenge)
-      R="$OUT/eval/challenge/records.jsonl" S="$(dirname "$0")/challenge_partial.jsonl.gz"
-      if [ ! -s "$R" ] && [ -f "$S" ]; then mkdir -p "$(dirname "$R")"; zcat "$S" > "$R.tmp" && mv "$R.tmp" "$R"; fi
+      seed challenge challenge
       eval_both --out "$OUT/eval/challenge" --suite libero_challenge --runs 1 --episodes 5 --workers "$W" ;;
     snapshot)
-      S="$(dirname "$0")/challenge_partial.jsonl.gz"
-      gzip -c "$OUT/eval/challenge/records.jsonl" > "$S.tmp" && mv "$S.tmp" "$S"
-      echo "$(zcat "$S" | wc -l) records -> $S" ;;
+      for pair in clean5:clean challenge:challenge; do
+        R="$OUT/eval/${pair#*:}/records.jsonl" S="$HERE/${pair%%:*}_partial.jsonl.gz"
+        [ -s "$R" ] || continue
+        gzip -c "$R" > "$S.tmp" && mv "$S.tmp" "$S"
+        echo "$(zcat "$S" | wc -l) records -> $S"
+      done
+      weights > "$HERE/partial.sha256.tmp" && mv "$HERE/partial.sha256.tmp" "$HERE/partial.sha256" ;;
     looks_both) glovla_both --out "$OUT/eval/looks_both" --suite validation_looks --runs 1 --episodes 2 ;;
     challenge_both) glovla_both --out "$OUT/eval/challenge_both" --suite libero_challenge --runs 1 --episodes 5 ;;
     clean5_both) glovla_both --out "$OUT/eval/clean_both" --runs 5 --episodes 10 ;;
