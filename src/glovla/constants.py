@@ -81,7 +81,7 @@ OSC_ROT_SCALE_RAD = 0.5
 #: Local recovery's early grasp check (``TransportConfig.grasp_check = "closed"``): a grasp has
 #: failed once both fingers read within this of closed (m, max_k |G_t,k|) for EMPTY_GRASP_STEPS
 #: steps in a row with the object not lifted. Fingers closed on nothing read 0.5-1.6 mm; a hold
-#: reads far wider (narrowest in the demos of five tasks: bbq sauce 13.5 mm;
+#: reads far wider (narrowest over the 500 demos of the ten tasks: bbq sauce 13.5 mm;
 #: docs/results/recovery/grasp_trace.py).
 EMPTY_GRASP_APERTURE_M = 0.003
 EMPTY_GRASP_STEPS = 8
