@@ -2,7 +2,8 @@
 # The LIBERO-Plus object suite, all 2518 variants x both methods, with the shipped robust
 # policies; resumable (a rerun runs only what OUT/records.jsonl lacks).
 #   bash docs/results/libero_plus/run_full.sh OUT      (from the repository root; a fixed worktree)
-# Records committed in records/full.jsonl.gz seed an empty OUT; save with
+# Records committed in records/full.jsonl.gz seed an empty OUT (those made with other weights
+# than the checkpoints hold, or without a fingerprint of them, are run again); save with
 #   gzip -9nc OUT/records.jsonl > docs/results/libero_plus/records/full.jsonl.gz
 # Cost on 2 cores (2 workers): about 1000 episodes per hour for the two methods together.
 set -euo pipefail

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from glovla.constants import CLEAN_SCENE, EPISODE_COST_BY_DIFFICULTY, GLOVLA
+from glovla.evaluation.fingerprint import weights_fingerprint
 from glovla.evaluation.records import EpisodeRecord, package_versions, read_record
 from glovla.evaluation.reuse import same_under_budgets
 from glovla.expert.rollout import episode_seed
@@ -153,6 +155,8 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
         target, localizer = DEFAULT_IDENTIFIER, DEFAULT_LOCALIZER  # FullVLA reads the instruction itself
     policy_id = policy_id_of(policy_spec, transport, corruption, render_profile, target, localizer)
     resolved = resolved_transport(transport)
+    # the policy id names checkpoints by path; the fingerprint tells two trainings in one path apart
+    weights = weights_fingerprint(method, policy_spec, localizer if method == GLOVLA else None)
     for task in tasks:
         task = get_task(task)
         n_init = task.suite_spec.num_init_states
@@ -168,7 +172,7 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
                                  "transport": dict(transport or {}), "transport_config": resolved,
                                  "corruption": corruption, "render_profile": render_profile,
-                                 "target": target, "localizer": localizer})
+                                 "target": target, "localizer": localizer, "weights": weights})
     return jobs
 
 
@@ -218,6 +222,7 @@ def eval_job(job: dict) -> dict:
         rec["video"] = video
     rec["transport"] = job.get("transport", {})
     rec["transport_config"] = job["transport_config"]
+    rec["weights"] = job.get("weights") or {}
     rec["run"] = job["run"]
     rec["image_size"] = job["image_size"]
     rec["render_profile"] = job["render_profile"]
@@ -315,14 +320,24 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
         # other step budgets count as the same where no visit of the episode could meet them
         return have == want or same_under_budgets(r, have, want)
 
+    def same_weights(r, j):  # records from before fingerprints (None) are run again: their weights are unknown
+        return not j.get("weights") or r.get("weights") == j["weights"]
+
     def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config,
-        r = done.get(key(j))  # physics package versions
+        r = done.get(key(j))  # physics package versions, weights
         return (r is not None and not r.get("error") and same_versions(r)
-                and same_transport(r, j)
+                and same_transport(r, j) and same_weights(r, j)
                 and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"]
                 and pixels(r.get("render_profile")) == pixels(j["render_profile"]))
 
     todo = [j for j in jobs if not finished(j)]
+    other = sum(1 for j in todo if (r := done.get(key(j))) is not None and not r.get("error")
+                and not same_weights(r, j))
+    if other:
+        print(f"glovla eval: {other} recorded episodes in {store.path} were made with other weights than the "
+              f"checkpoints hold now, or before records kept a fingerprint of them; they are run again "
+              f"(their old records stay in the file; evaluate a retrained policy into a new --out)",
+              file=sys.stderr)
     # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
     # episodes, and with jobs dealt out one by one every worker built every scene
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,

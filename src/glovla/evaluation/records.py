@@ -21,6 +21,9 @@ Schema versions:
 - 5: adds ``worker_pid`` and ``finished_unix_s`` (which worker ran the episode and when it ended,
   so a sweep's memory per worker and its elapsed time can be read off its records; ``None``
   before).
+- 6: adds ``weights`` (``{role: fingerprint}`` of the checkpoint files the episode's policies and
+  learned localizer loaded, :mod:`glovla.evaluation.fingerprint`; ``{}`` for policies without local
+  weights; ``None`` before: not recorded, and a resumed evaluation runs such episodes again).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from glovla.errors import UserError
 
-SCHEMA = 5
+SCHEMA = 6
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
@@ -68,6 +71,9 @@ class EpisodeRecord:
     the policies needed), ``wall_s`` (s), ``worker_rss_mb`` (the worker's resident memory after
     the episode, MiB; ``None`` where not measured), ``worker_pid`` (the worker process's id) and
     ``finished_unix_s`` (when the episode ended, s since the Unix epoch).
+
+    Weights: ``weights`` (``{role: fingerprint}`` of the checkpoint files loaded, see
+    :mod:`glovla.evaluation.fingerprint`; ``None`` in records from before it was kept).
 
     Settings: ``image_size`` (px), ``transport`` (the overrides given), ``transport_config`` (the
     resolved :class:`~glovla.control.transport.TransportConfig`), ``corruption`` (held-out image
@@ -117,6 +123,7 @@ class EpisodeRecord:
     instruction: str | None = None
     target: dict | None = None
     localizer: str | None = None
+    weights: dict | None = None
     traceback: str | None = None
     schema: int = SCHEMA
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import sys
 from pathlib import Path
 
@@ -44,7 +45,21 @@ def load_records(dirs) -> list[dict]:
             line, why = store.unreadable[0]
             print(f"glovla: warning: {store.path}: {len(store.unreadable)} lines are not episode records and are "
                   f"left out (line {line}: {why})", file=sys.stderr)
+    for (method, pid), n in mixed_weights(out).items():
+        print(f"glovla: warning: the {method} records of policy {pid!r} were made with {n} different weights "
+              f"(a checkpoint retrained in place?); their episodes are mixed in these tables. Evaluate each "
+              f"training into its own --out", file=sys.stderr)
     return out
+
+
+def mixed_weights(records: list[dict]) -> dict[tuple[str, str], int]:
+    """``{(method, policy id): how many}`` for the policies whose records carry more than one
+    weights fingerprint (:mod:`glovla.evaluation.fingerprint`; records without one do not count)."""
+    seen: dict[tuple[str, str], set] = {}
+    for r in records:
+        if r.get("weights") is not None:
+            seen.setdefault((r["method"], r["policy_id"]), set()).add(json.dumps(r["weights"], sort_keys=True))
+    return {k: len(v) for k, v in seen.items() if len(v) > 1}
 
 
 def _fmt(mean, std) -> str:
