@@ -159,6 +159,41 @@ def test_a_killed_training_resumes_to_the_same_weights(tmp_path):
         assert torch.equal(a[key], b[key]), key
 
 
+def test_a_background_recipe_replaces_the_arena_masks_pixels_only(tmp_path, monkeypatch):
+    """robust_bg reads the frames' arena masks: it needs them, gets the batch's own, and the
+    pixels it may change are the arena's (the squares, off the arena, reach the network as they were)."""
+    from glovla.errors import InvalidValueError
+    from glovla.localization import train as lt
+    from glovla.policies.vla import augment as aug
+
+    data = _synthetic(n=12)
+    cfg = LocalizerTrainConfig(**{**CFG.__dict__, "steps": 3, "augment": "robust_bg"})
+    with pytest.raises(InvalidValueError, match="no arena masks"):
+        train_localizer(data, tmp_path / "none", cfg, progress=False)
+    arena = data["image"][..., 0] == 120  # the grey floor; the two squares are not arena
+    data["arena"] = arena
+    seen = []
+    real = aug.augment
+
+    def spy(x, gen, c, mask=None):
+        seen.append((x.clone(), mask.clone()))
+        return real(x, gen, c, mask=mask)
+
+    monkeypatch.setattr(aug, "augment", spy)
+    train_localizer(data, tmp_path / "bg", cfg, progress=False)
+    assert len(seen) == 3
+    recipe = lt.augment_recipe("robust_bg")
+    for step, (x, mask) in enumerate(seen):
+        idx = np.random.default_rng([cfg.seed, step]).integers(0, 12, cfg.batch)
+        np.testing.assert_array_equal(mask[:, 0].numpy().astype(bool), arena[idx])
+        assert torch.equal(x, torch.from_numpy(data["image"][idx]).permute(0, 3, 1, 2).float() / 255)
+        # the background step alone: off the arena nothing changes; on it, some image changed
+        gen = torch.Generator().manual_seed(0)
+        y = aug._background(x, mask, gen, 1.0, recipe.background_alpha)
+        off = ~mask.bool().expand_as(x)
+        assert torch.equal(y[off], x[off]) and not torch.equal(y, x)
+
+
 def test_training_learns_to_find_the_squares(tmp_path):
     data = _synthetic(n=160)
     cfg = LocalizerTrainConfig(steps=250, batch=16, width=8, checkpoint_every=250, threads=1, lr=5e-3, augment="plain")

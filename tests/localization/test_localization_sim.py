@@ -93,6 +93,14 @@ def test_learned_localizer_frames_label_what_the_camera_sees(sim, monkeypatch):
         assert np.hypot(cols.mean() + 0.5 - uv[c, 0], rows.mean() + 0.5 - uv[c, 1]) < 6.0, classes[c]
     np.testing.assert_array_equal(fr.opencv_frame(sim, "agentview", 128),
                                   sim.render_depth_segmentation("agentview", 128)["rgb"])
+    # the arena mask lines up with the frame: every visible object's center pixel is off the
+    # arena, most of the frame is on it, and it is the policies' background mask flipped into
+    # the frame's orientation
+    assert lab["arena"].shape == (128, 128) and 0.5 < lab["arena"].mean() < 0.95
+    for c in np.flatnonzero(lab["visible"]):
+        assert not lab["arena"][int(uv[c, 1]), int(uv[c, 0])], classes[c]
+    np.testing.assert_array_equal(lab["arena"], sim.background_mask("agentview", 128)[:, ::-1])
+    assert d["arena"].shape == (3, 128, 128) and d["arena"].dtype == bool
 
 
 @pytest.mark.parametrize("task,init", [("butter", 44), ("ketchup", 47), ("milk", 41)])

@@ -19,6 +19,9 @@ default) are never rendered, so they stay held out for measuring the localizer's
 A shard (one task, one look) is an ``.npz`` of plain arrays (loaded with ``allow_pickle=False``):
 
 - ``image`` (N, S, S, 3) uint8 - agentview, OpenCV orientation (rows top-down, x right);
+- ``arena`` (N, S, S) bool - the image's floor, wall and sky pixels (not the robot, an object or
+  a fixture), same orientation, for the training recipe's background replacement (shards
+  rendered before 2026-12-21 have none);
 - ``K`` (N, 3, 3), ``cam_to_world`` (N, 4, 4) - the camera as it was (m);
 - ``center`` (N, C, 3) m and ``visible`` (N, C) bool - per class, in the order of the shard's
   ``classes`` array (C names); a class absent from the scene, or present twice, is not visible;
@@ -133,7 +136,10 @@ def project(points: np.ndarray, k: np.ndarray, cam_to_world: np.ndarray) -> np.n
 
 
 def labels(sim, classes: list[str], camera: str, size: int) -> dict:
-    """One frame's labels in the current state: ``center`` (C, 3), ``visible`` (C,), ``K``, ``cam_to_world``."""
+    """One frame's labels in the current state: ``center`` (C, 3), ``visible`` (C,), ``K``,
+    ``cam_to_world``, and ``arena`` (S, S) bool, the pixels of floor, walls and sky in the frame's
+    (OpenCV) orientation, for the training recipe's background replacement; all from one
+    segmentation render."""
     env = sim.raw_env.env
     boxes = sim.body_boxes()
     seg = sim.render_bodies(camera, size)
@@ -152,7 +158,7 @@ def labels(sim, classes: list[str], camera: str, size: int) -> dict:
         center[c] = box.center(data)
         visible[c] = int((seg == sim.body_id(name)).sum()) >= MIN_VISIBLE_PX
     k, cam_to_world = sim.camera_calibration(camera, size)
-    return {"center": center, "visible": visible, "K": k, "cam_to_world": cam_to_world}
+    return {"center": center, "visible": visible, "K": k, "cam_to_world": cam_to_world, "arena": sim.arena_of(seg)}
 
 
 def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) -> dict[str, np.ndarray]:
@@ -171,7 +177,7 @@ def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) 
     elif look != "clean":
         raise ValueError(f"look must be 'clean' or 'randomized', got {look!r}")
     rng = np.random.default_rng([config.seed, task.index, 0 if look == "clean" else 1])
-    out: dict[str, list] = {k: [] for k in ("image", "K", "cam_to_world", "center", "visible", "task", "t")}
+    out: dict[str, list] = {k: [] for k in ("image", "arena", "K", "cam_to_world", "center", "visible", "task", "t")}
     for i in range(0 if look == "clean" else 1, config.train_states, 2):
         obs = sim.reset(task, i, scene=scene)
         perturb_layout(sim, rng, config.shift_m, config.turn_deg)
@@ -183,7 +189,7 @@ def render_shard(sim, task, look: str, classes: list[str], config: FrameConfig) 
             if t in when:
                 lab = labels(sim, classes, config.camera, config.size)
                 out["image"].append(opencv_frame(sim, config.camera, config.size))
-                for key in ("K", "cam_to_world", "center", "visible"):
+                for key in ("arena", "K", "cam_to_world", "center", "visible"):
                     out[key].append(lab[key])
                 out["task"].append(task.index)
                 out["t"].append(t)

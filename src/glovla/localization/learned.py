@@ -40,8 +40,10 @@ dressing episodes), and an estimate kept from the episode's start did no better
 
 Trained by ``glovla localizer train`` (:mod:`glovla.localization.train`) on frames of clean
 LIBERO-Object scenes with perturbed layouts and the randomized look (:mod:`glovla.localization.frames`),
-with the policies' photometric, occluder, overlay, blur and noise augmentation (no geometric
-part: a shifted or turned frame would no longer match its calibration). Checkpoints are
+with the policies' augmentation recipe (``robust_bg`` by default: background replacement on the
+frames' arena masks, photometry, occluders, overlays, blur, noise) without its geometric part (a
+shifted or turned frame would no longer match its calibration). The shipped checkpoint was
+trained with ``robust``, which replaces no background. Checkpoints are
 ``model.safetensors`` + ``config.json`` (never pickle).
 """
 

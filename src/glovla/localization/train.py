@@ -49,7 +49,8 @@ class LocalizerTrainConfig:
         width: the network's base channel count.
         z_weight: weight of the height error (per cm) against the pixel error (per px).
         heatmap_weight: weight of the heatmap's cross-entropy against a Gaussian at the target.
-        augment: the policies' augmentation preset the photometric part comes from.
+        augment: the policies' augmentation preset the photometric part comes from (``robust_bg``,
+            the shipped policies' recipe, also replaces the arena's pixels: the frames' ``arena``).
         threads: torch threads (2: the training runs alone after the frames, on both cores; 0.29 s a
             step against 0.44 s on one, measured on this 2-core machine with the default width and batch).
         checkpoint_every: steps between resumable checkpoints.
@@ -62,7 +63,7 @@ class LocalizerTrainConfig:
     width: int = 16
     z_weight: float = 0.5
     heatmap_weight: float = 1.0
-    augment: str = "robust"
+    augment: str = "robust_bg"
     threads: int = 2
     checkpoint_every: int = 100
     seed: int = 0
@@ -167,6 +168,13 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
     ctr_t = torch.from_numpy(data["center"]).float()
     vis_t = torch.from_numpy(vis)
     recipe = augment_recipe(cfg.augment)
+    arena = None
+    if recipe.needs_masks:
+        if "arena" not in data:
+            raise InvalidValueError(f"--augment {cfg.augment} replaces backgrounds and these frames have no arena "
+                                    f"masks (rendered before they were stored): render them again into a new --out, "
+                                    f"or train with --augment robust")
+        arena = torch.from_numpy(np.ascontiguousarray(data["arena"]))
     torch.manual_seed(cfg.seed)
     model = build_model(len(classes), cfg.width)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
@@ -184,7 +192,8 @@ def train_localizer(data: dict, out_dir, cfg: LocalizerTrainConfig | None = None
         rng = np.random.default_rng([cfg.seed, step])
         idx = rng.integers(0, n, cfg.batch)
         gen = torch.Generator().manual_seed(int(rng.integers(0, 2**62)))
-        x = augment(to_tensor_images(images[idx]), gen, recipe)
+        mask = None if arena is None else arena[torch.from_numpy(idx)].unsqueeze(1).float()
+        x = augment(to_tensor_images(images[idx]), gen, recipe, mask=mask)
         for g in opt.param_groups:
             g["lr"] = _lr(cfg, step)
         logits, heights = model(x)

@@ -675,7 +675,11 @@ class LiberoSim:
         The training recipe's background replacement reads these masks
         (:mod:`glovla.policies.vla.augment`); ``glovla demos masks`` stores them per demo step.
         """
-        bodies = self.render_bodies(camera, size)[:, ::-1]  # OpenCV rows top-down -> render()'s turn
+        return self.arena_of(self.render_bodies(camera, size))[:, ::-1]  # OpenCV rows top-down -> render()'s turn
+
+    def arena_of(self, bodies: np.ndarray) -> np.ndarray:
+        """The arena pixels of a :meth:`render_bodies` image: (S, S) bool, True where the root body
+        is neither the robot nor a LIBERO object or fixture; in ``bodies``' own orientation."""
         inner = self.raw_env.env
         roots = np.asarray(inner.sim.model._model.body_rootid)
         foreground = {self.robot_root()} | {int(roots[i]) for i in inner.obj_body_id.values()}
