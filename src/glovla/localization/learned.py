@@ -40,10 +40,10 @@ dressing episodes), and an estimate kept from the episode's start did no better
 
 Trained by ``glovla localizer train`` (:mod:`glovla.localization.train`) on frames of clean
 LIBERO-Object scenes with perturbed layouts and the randomized look (:mod:`glovla.localization.frames`),
-with the policies' augmentation recipe (``robust_bg`` by default: background replacement on the
-frames' arena masks, photometry, occluders, overlays, blur, noise) without its geometric part (a
-shifted or turned frame would no longer match its calibration). The shipped checkpoint was
-trained with ``robust``, which replaces no background. Checkpoints are
+with the policies' augmentation recipe without its geometric part (a shifted or turned frame
+would no longer match its calibration): ``robust`` by default, the shipped checkpoint's
+(photometry, occluders, overlays, blur, noise); ``--augment robust_bg`` also replaces the arena's
+pixels on the frames' arena masks. Checkpoints are
 ``model.safetensors`` + ``config.json`` (never pickle).
 """
 

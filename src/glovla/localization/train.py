@@ -49,8 +49,10 @@ class LocalizerTrainConfig:
         width: the network's base channel count.
         z_weight: weight of the height error (per cm) against the pixel error (per px).
         heatmap_weight: weight of the heatmap's cross-entropy against a Gaussian at the target.
-        augment: the policies' augmentation preset the photometric part comes from (``robust_bg``,
-            the shipped policies' recipe, also replaces the arena's pixels: the frames' ``arena``).
+        augment: the policies' augmentation preset the photometric part comes from (``robust``, the
+            shipped checkpoint's; ``robust_bg``, the shipped policies' recipe, also replaces the
+            arena's pixels, from the frames' ``arena`` masks: its training was 7 of 100 clean
+            held-out GloVLA episodes below the shipped checkpoint's, and did not ship).
         threads: torch threads (2: the training runs alone after the frames, on both cores; 0.29 s a
             step against 0.44 s on one, measured on this 2-core machine with the default width and batch).
         checkpoint_every: steps between resumable checkpoints.
@@ -63,7 +65,7 @@ class LocalizerTrainConfig:
     width: int = 16
     z_weight: float = 0.5
     heatmap_weight: float = 1.0
-    augment: str = "robust_bg"
+    augment: str = "robust"
     threads: int = 2
     checkpoint_every: int = 100
     seed: int = 0
