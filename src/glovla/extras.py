@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from glovla.errors import MissingExtraError
 
@@ -19,3 +21,26 @@ def require(module: str):
     except ImportError as exc:
         extra = _EXTRAS.get(module.split(".")[0], module)
         raise MissingExtraError(f"{module} is needed here: pip install 'glovla[{extra}]'") from exc
+
+
+#: torch threads for one small network's batch-1 forward (a policy query, a localizer frame)
+INFERENCE_THREADS = 1
+
+
+@contextmanager
+def inference_threads(n: int = INFERENCE_THREADS) -> Iterator[None]:
+    """torch's intra-op threads set to ``n`` inside the block and restored after it.
+
+    Why one: our small networks' batch-1 forward takes ~4 ms on one thread. On two, with another
+    process busy on the second core (two evaluation workers on two cores), the second thread
+    waits for a core and the same forward took 89 ms: 166 ms per policy query, 14 % of a 2-worker
+    sweep's wall time, in the robust_bg challenge records (``benchmarks/inference_threads.py``).
+    The outputs are the same bit for bit.
+    """
+    torch = require("torch")
+    old = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(old)

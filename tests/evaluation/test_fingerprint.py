@@ -37,8 +37,8 @@ def test_fingerprints_per_role_and_none_without_local_weights(tmp_path):
     g = weights_fingerprint("glovla", f"ckpt:{root}")
     assert g == {"grasp": digest(weight_files(f"ckpt:{root / 'grasp'}")),
                  "place": digest(weight_files(f"ckpt:{root / 'place'}"))} and g["grasp"] != g["place"]
-    assert weights_fingerprint("fullvla", f"ckpt:{root / 'full'}") == {"full": digest([root / "full" / "config.json",
-                                                                                     root / "full" / "model.safetensors"])}
+    full = [root / "full" / "config.json", root / "full" / "model.safetensors"]
+    assert weights_fingerprint("fullvla", f"ckpt:{root / 'full'}") == {"full": digest(full)}
     assert weights_fingerprint("glovla", f"grasp=ckpt:{root / 'grasp'},place=oracle") == {"grasp": g["grasp"]}
     assert weights_fingerprint("glovla", "oracle") == {} and weights_fingerprint("fullvla", "expert") == {}
     assert weights_fingerprint("glovla", "openpi://127.0.0.1:1") == {}

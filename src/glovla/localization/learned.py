@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from glovla.errors import UserError
-from glovla.extras import require
+from glovla.extras import inference_threads, require
 from glovla.io import atomic_path, write_json_atomic
 from glovla.localization.base import Estimate, LocalizerSpecError
 
@@ -238,14 +238,9 @@ def predict(model, cfg: dict, images: np.ndarray):
     ``confidence`` (B, C), numpy."""
     torch = require("torch")
     x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # one small frame: a second thread costs more in hand-over than it gives
-    try:
-        with torch.no_grad():
-            logits, heights = model(x)
-            uv, z, conf = decode(logits, heights, int(cfg["size"]), float(cfg["z_mean"]), float(cfg["z_std"]))
-    finally:
-        torch.set_num_threads(threads)
+    with inference_threads(), torch.no_grad():  # one small frame: a second thread costs more than it gives
+        logits, heights = model(x)
+        uv, z, conf = decode(logits, heights, int(cfg["size"]), float(cfg["z_mean"]), float(cfg["z_std"]))
     return uv.numpy().astype(np.float64), z.numpy().astype(np.float64), conf.numpy().astype(np.float64)
 
 

@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from glovla import constants as K
-from glovla.extras import require
+from glovla.extras import inference_threads, require
 from glovla.policies.base import BasePolicy
 from glovla.policies.vla.checkpoint import load_checkpoint
 from glovla.policies.vla.data import Normalizer
@@ -55,7 +55,7 @@ class SmallVLAPolicy(BasePolicy):
             m = self.model.cfg
             self._tokens[prompt] = torch.tensor([tokenize(prompt, m.lang_buckets, m.max_tokens)])
         state = self.normalizer.state(state_features(obs[K.STATE], self.model.cfg.state_features))
-        with torch.inference_mode():
+        with inference_threads(), torch.inference_mode():
             out = self.model(self._img(obs[K.IMAGE]), self._img(obs[K.WRIST_IMAGE]),
                              torch.from_numpy(state)[None], self._tokens[prompt])[0].numpy()
         actions = np.clip(self.normalizer.unaction(out), -1.0, 1.0)
