@@ -1,13 +1,15 @@
 """A policy query's time on one vs two torch threads, with the other core idle and busy, side by side.
 
-    python benchmarks/inference_threads.py [--queries 40] [--gap-ms 70] [--policy DIR]
+    python benchmarks/inference_threads.py [--queries 40] [--gap-ms 70] [--policy DIR] [--records FILE ...]
 
 Each query is followed by ``--gap-ms`` of single-threaded work in this process (the physics and
 frames between two queries of an episode). "Busy" starts one process that spins on the other core,
 as a second evaluation worker does. The shipped small VLA's batch-1 forward is timed through
 ``SmallVLAPolicy.infer`` with the process left at the given thread count (``raw``) and through
 its scoped single thread (``glovla.extras.inference_threads``, what ``infer`` does); the outputs
-of one and two threads are compared bit for bit.
+of one and two threads are compared bit for bit. ``--records`` (``records.jsonl`` or ``.jsonl.gz``
+files of an evaluation) also prints what their queries cost: s inside ``infer`` per query, and
+that time's share of the episodes' wall time.
 """
 
 from __future__ import annotations
@@ -30,12 +32,33 @@ def _obs(rng) -> dict:
             "state": rng.normal(size=8) * 0.1, "prompt": "pick up the milk and place it in the basket"}
 
 
+def _records_cost(paths) -> None:
+    import gzip
+    import json
+
+    queries = policy_s = wall_s = episodes = 0
+    for path in paths:
+        with (gzip.open(path, "rt") if str(path).endswith(".gz") else open(path)) as f:
+            for line in f:
+                r = json.loads(line)
+                if r.get("policy_queries"):
+                    episodes += 1
+                    queries += r["policy_queries"]
+                    policy_s += r["policy_time_s"]
+                    wall_s += r["wall_s"]
+    print(f"records: {episodes} episodes, {1e3 * policy_s / max(queries, 1):.1f} ms inside infer per query, "
+          f"{100 * policy_s / max(wall_s, 1e-9):.1f} % of their wall time")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--queries", type=int, default=40)
     ap.add_argument("--gap-ms", type=float, default=70.0)
     ap.add_argument("--policy", default="src/glovla/assets/policies/libero_object/full")
+    ap.add_argument("--records", nargs="*", default=[], help="evaluation records to read the query cost from")
     args = ap.parse_args()
+    if args.records:
+        _records_cost(args.records)
 
     import torch
 

@@ -31,11 +31,12 @@ INFERENCE_THREADS = 1
 def inference_threads(n: int = INFERENCE_THREADS) -> Iterator[None]:
     """torch's intra-op threads set to ``n`` inside the block and restored after it.
 
-    Why one: our small networks' batch-1 forward takes ~4 ms on one thread. On two, with another
-    process busy on the second core (two evaluation workers on two cores), the second thread
-    waits for a core and the same forward took 89 ms: 166 ms per policy query, 14 % of a 2-worker
-    sweep's wall time, in the robust_bg challenge records (``benchmarks/inference_threads.py``).
-    The outputs are the same bit for bit.
+    Why one: our small networks' batch-1 forward takes 4-7 ms on one thread. On two it is slower
+    even on free cores (1.7x), and while other processes hold both cores (a 2-worker sweep) the
+    second thread waits for a core: 110-175 ms per forward (``benchmarks/inference_threads.py``).
+    A 2-worker sweep's records had 147 ms per policy query, 13 % of their episodes' wall time
+    (the same script's ``--records``, on the robust_bg clean5 and challenge records). The outputs
+    are the same bit for bit.
     """
     torch = require("torch")
     old = torch.get_num_threads()

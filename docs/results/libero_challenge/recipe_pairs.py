@@ -7,7 +7,8 @@ Any two evaluations of the same episodes pair up the same way: NAME_A and NAME_B
 
 For every (scene, task, init state, method) the plain directory holds, the robust directory's
 record of the same episode; prints success per method, overall and per perturbation type, for
-the two recipes on exactly those episodes (so a partial ablation compares like with like).
+the two recipes on exactly those episodes (so a partial ablation compares like with like), then
+the episodes whose outcome differs, per method and task (NAME_B's outcome turned to NAME_A's).
 Records made under other transport settings that the evaluator would run again are left out.
 """
 
@@ -48,6 +49,15 @@ def main(robust: str, plain: str, name_a: str = "robust", name_b: str = "plain")
             if e:
                 print(f"{method:<8} {g:<14} {e:>8} {100 * ok[(method, g, 'plain')] / e:>9.1f}% "
                       f"{100 * ok[(method, g, 'robust')] / e:>9.1f}%")
+    turned = Counter()  # (method, task, "to success" / "to failure"): NAME_B's outcome -> NAME_A's
+    for k in both:
+        a, b = (bool(r[k]["success"]) and not r[k].get("error") for r in (rob, pla))
+        if a != b:
+            turned[(k[3], k[1], "to success" if a else "to failure")] += 1
+    if turned:
+        print(f"episodes turned, {name_b} -> {name_a}:")
+        for (method, task, way), count in sorted(turned.items()):
+            print(f"  {method:<8} {task:<20} {way:<11} {count}")
     return 0
 
 

@@ -39,6 +39,10 @@ def digest(files) -> str:
     return _CACHE[stamp]
 
 
+def _checkpoint_files(root: Path) -> list[Path]:
+    return [root / name for name in CHECKPOINT_FILES if (root / name).is_file()]
+
+
 def weight_files(spec: str) -> list[Path]:
     """The files one role's policy spec loads its weights from; ``[]`` when it has none here
     (a remote or privileged policy, or a directory that does not exist: the episode then records
@@ -52,7 +56,7 @@ def weight_files(spec: str) -> list[Path]:
     if not root.is_dir():
         return []
     if kind == "ckpt":
-        return [root / name for name in CHECKPOINT_FILES if (root / name).is_file()]
+        return _checkpoint_files(root)
     # a LeRobot pretrained_model directory: its config, weights and processor files
     return sorted(p for p in root.iterdir() if p.is_file() and p.suffix in (".json", ".safetensors"))
 
@@ -63,8 +67,7 @@ def localizer_files(spec: str | None) -> list[Path]:
         return []
     from glovla.localization.learned import SHIPPED
 
-    root = Path(spec.split(":", 1)[1]) if ":" in spec else SHIPPED
-    return [root / name for name in CHECKPOINT_FILES if (root / name).is_file()]
+    return _checkpoint_files(Path(spec.split(":", 1)[1]) if ":" in spec else SHIPPED)
 
 
 def weights_fingerprint(method: str, policy_spec: str, localizer: str | None = None) -> dict[str, str]:

@@ -54,7 +54,7 @@ class LocalizerTrainConfig:
             arena's pixels, from the frames' ``arena`` masks: its training was 7 of 100 clean
             held-out GloVLA episodes below the shipped checkpoint's, and did not ship).
         threads: torch threads (2: the training runs alone after the frames, on both cores; 0.29 s a
-            step against 0.44 s on one, measured on this 2-core machine with the default width and batch).
+            step against 0.45 s on one, ``benchmarks/localizer_step.py`` on 2 free cores).
         checkpoint_every: steps between resumable checkpoints.
         seed: seeds the batches and the initial weights.
     """
