@@ -1,12 +1,10 @@
 """The HTML report in a real headless browser: tables, plots and video pairs all decode.
 
-Needs Chromium (Debian's ``chromium`` package; ``.ci/run`` installs it). Skips, saying so, on a
-machine without it.
+Needs Chromium (Debian's ``chromium`` package; ``.ci/run`` installs it); the ``chromium_page``
+fixture skips, saying so, on a machine without it.
 """
 
 import re
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -14,8 +12,6 @@ import pytest
 from glovla.evaluation.protocol import RecordStore
 from glovla.evaluation.report import write_report
 from glovla.evaluation.video import write_video
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def _records(tmp_path, fmt="gif"):
@@ -48,40 +44,25 @@ def test_report_html_without_a_browser(tmp_path):
     assert "Table II" in page and "Table III" in page
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Chromium not installed (apt-get install chromium)")
-def test_report_opens_in_headless_chromium(tmp_path):
+def test_report_opens_in_headless_chromium(tmp_path, chromium_page):
     d = _records(tmp_path)
     write_report([d], tmp_path / "rep")
-    url = (tmp_path / "rep" / "report.html").resolve().as_uri()
-    out = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-         f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", url],
-        capture_output=True, text=True, timeout=120,
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)"', out.stdout)
-    assert m, "the report's load script did not run"
+    loaded, page = chromium_page(tmp_path / "rep" / "report.html")
+    m = re.fullmatch(r"tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)", loaded)
+    assert m, f"the report's load script did not run (mark: {loaded!r})"
     tables, images, broken = map(int, m.groups())
     assert (tables, images, broken) == (5, 3 + 8, 0)
-    assert "FullVLA" in out.stdout and "GloVLA" in out.stdout
+    assert "FullVLA" in page and "GloVLA" in page
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Chromium not installed (apt-get install chromium)")
-def test_mp4_episode_videos_play_in_headless_chromium(tmp_path):
+def test_mp4_episode_videos_play_in_headless_chromium(tmp_path, chromium_page):
     """MP4 (H.264) pairs embed as <video> and decode in the browser; the GIF path stays as it was."""
     pytest.importorskip("imageio_ffmpeg")
     d = _records(tmp_path, fmt="mp4")
     write_report([d], tmp_path / "rep")
     page = (tmp_path / "rep" / "report.html").read_text()
     assert page.count("data:video/mp4;base64,") == 8 and "data:image/gif" not in page
-    url = (tmp_path / "rep" / "report.html").resolve().as_uri()
-    out = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--autoplay-policy="
-         "no-user-gesture-required", "--virtual-time-budget=10000", f"--user-data-dir={tmp_path / 'profile'}",
-         "--dump-dom", url],
-        capture_output=True, text=True, timeout=120,
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=(\d+) broken=(\d+)"', out.stdout)
-    assert m, "the report's load script did not run (or a video never loaded)"
+    loaded, _ = chromium_page(tmp_path / "rep" / "report.html")
+    m = re.fullmatch(r"tables=(\d+) images=(\d+) videos=(\d+) broken=(\d+)", loaded)
+    assert m, f"the report's load script did not run, or a video never loaded (mark: {loaded!r})"
     assert tuple(map(int, m.groups())) == (5, 3, 8, 0)

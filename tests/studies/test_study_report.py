@@ -5,16 +5,10 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
-import subprocess
-
-import pytest
 
 from glovla.evaluation.protocol import RecordStore
 from glovla.evaluation.report import write_report
 from glovla.studies.plan import StudyConfig, build
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def _study(tmp_path):
@@ -42,19 +36,14 @@ def test_the_study_tables_lay_out_the_cells(tmp_path):
     assert "Handoff offset z_g" in page and page.count("data:image/png;base64,") == 4  # 3 report plots + heatmap
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Chromium not installed (apt-get install chromium)")
-def test_the_study_section_renders_in_headless_chromium(tmp_path):
+def test_the_study_section_renders_in_headless_chromium(tmp_path, chromium_page):
     write_report([_study(tmp_path)], tmp_path / "rep")
-    url = (tmp_path / "rep" / "report.html").resolve().as_uri()
-    out = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                          f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", url],
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    m = re.search(r'data-loaded="tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)"', out.stdout)
-    assert m, "the report's load script did not run"
+    loaded, page = chromium_page(tmp_path / "rep" / "report.html")
+    m = re.fullmatch(r"tables=(\d+) images=(\d+) videos=\d+ broken=(\d+)", loaded)
+    assert m, f"the report's load script did not run (mark: {loaded!r})"
     tables, images, broken = map(int, m.groups())
     assert (tables, images, broken) == (6, 4, 0)  # Tables I-III, cost, failures, the study
-    assert "Handoff offset z_g" in out.stdout
+    assert "Handoff offset z_g" in page
 
 
 def test_radius_and_data_efficiency_tables_from_records(tmp_path):

@@ -1,9 +1,9 @@
 """A self-contained HTML report: tables, plots and episode videos (FullVLA | GloVLA) in one file.
 
 Images, GIFs and MP4s are embedded as data URIs, so the file can be mailed or archived alone. Once
-the page and its videos have loaded, a few lines of script write what the browser decoded into
-``<body data-loaded="...">`` (tables, images, videos, those that failed to decode), which the
-report's browser tests read.
+the page and its videos have loaded (polled every 100 ms), a few lines of script write what the
+browser decoded into ``<body data-loaded="...">`` (tables, images, videos, those that failed to
+decode), which the report's browser tests read.
 """
 
 from __future__ import annotations
@@ -29,22 +29,22 @@ figure { display: inline-block; margin: 0.4em; text-align: center; font-size: 0.
 """
 
 _SCRIPT = """
-window.addEventListener('load', function () {
-  var imgs = Array.from(document.images);
-  var vids = Array.from(document.querySelectorAll('video'));
-  var broken = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); }).length;
-  Promise.all(vids.map(function (v) {
-    return new Promise(function (done) {
-      if (v.readyState >= 2) { done(true); return; }
-      v.addEventListener('loadeddata', function () { done(true); });
-      v.addEventListener('error', function () { done(false); });
-    });
-  })).then(function (ok) {
-    var badVideos = ok.filter(function (x) { return !x; }).length;
+(function () {
+  // Polled rather than event-driven: a video that decoded before a listener was attached, or an
+  // event lost on a busy machine, must not leave the mark unset.
+  function settled(v) { return v.readyState >= 2 || v.error !== null; }
+  var timer = setInterval(function () {
+    if (document.readyState !== 'complete') return;
+    var imgs = Array.from(document.images);
+    var vids = Array.from(document.querySelectorAll('video'));
+    if (!vids.every(settled)) return;
+    clearInterval(timer);
+    var broken = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); }).length +
+        vids.filter(function (v) { return v.error !== null; }).length;
     document.body.dataset.loaded = 'tables=' + document.querySelectorAll('table').length +
-        ' images=' + imgs.length + ' videos=' + vids.length + ' broken=' + (broken + badVideos);
-  });
-});
+        ' images=' + imgs.length + ' videos=' + vids.length + ' broken=' + broken;
+  }, 100);
+})();
 """
 
 
