@@ -20,14 +20,16 @@ def test_remote_policies_get_the_upstream_profile_and_ours_the_default(capsys):
 
 def test_the_asset_cache_setting_reaches_every_episode_job(tmp_path, monkeypatch):
     """``--asset-cache-mb`` goes into each job (the worker's SimConfig reads it there); without it
-    the jobs carry nothing and the workers keep MuJoCo's default."""
+    the jobs carry nothing and the workers keep MuJoCo's default. ``--adopt-weights`` reaches the
+    evaluation."""
     from glovla.cli import main
     from glovla.evaluation import protocol
 
-    seen = []
+    seen, adopt = [], []
 
     def fake_evaluate(jobs, out, **kw):
         seen.append([j.get("asset_cache_mb", "absent") for j in jobs])
+        adopt.append(kw["adopt_weights"])
         Path(out).mkdir(parents=True)
         return []
 
@@ -37,4 +39,6 @@ def test_the_asset_cache_setting_reaches_every_episode_job(tmp_path, monkeypatch
             "--episodes", "2", "--json"]
     assert main(args + ["--out", str(tmp_path / "a"), "--asset-cache-mb", "0"]) == 0
     assert main(args + ["--out", str(tmp_path / "b")]) == 0
-    assert seen == [[0, 0], ["absent", "absent"]]
+    assert main(args + ["--out", str(tmp_path / "c"), "--adopt-weights"]) == 0
+    assert seen == [[0, 0], ["absent", "absent"], ["absent", "absent"]]
+    assert adopt == [False, False, True]  # --adopt-weights reaches the evaluation, off unless given

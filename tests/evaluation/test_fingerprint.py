@@ -112,3 +112,35 @@ def test_tables_warn_when_one_policy_id_holds_two_trainings(tmp_path, capsys):
     assert len(load_records([tmp_path])) == 4
     err = capsys.readouterr().err
     assert "policy 'ckpt:x' were made with 2 different weights" in err
+
+
+def test_adopt_weights_keeps_unfingerprinted_records_and_nothing_else(tmp_path, monkeypatch, capsys):
+    from glovla.evaluation import protocol
+
+    calls = []
+    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls))
+    root = tmp_path / "set"
+    _ckpt(root / "grasp", b"g")
+    _ckpt(root / "place", b"p")
+    out = tmp_path / "eval"
+
+    def jobs():
+        return plan(["milk"], runs=1, episodes=4, method="glovla", policy_spec=f"ckpt:{root}", seed=0, image_size=64)
+
+    evaluate(jobs(), out, progress=False)
+    assert calls == [0, 1, 2, 3]
+    lines = [json.loads(x) for x in (out / "records.jsonl").read_text().splitlines()]
+    del lines[0]["weights"], lines[1]["weights"]  # 0, 1: written before fingerprints were kept
+    lines[2]["weights"] = {"grasp": "0" * 16, "place": "1" * 16}  # 2: another training
+    del lines[3]["weights"]
+    lines[3]["error"] = "RuntimeError: boom"  # 3: unfingerprinted, but it failed
+    (out / "records.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+    capsys.readouterr()
+    recs = evaluate(jobs(), out, progress=False, adopt_weights=True)
+    assert "adopted 2 recorded episodes" in capsys.readouterr().err
+    assert calls == [0, 1, 2, 3, 2, 3]  # other weights and the error run again; 0 and 1 are kept
+    want = jobs()[0]["weights"]
+    assert [r["weights"] for r in recs] == [want] * 4
+    assert [r["weights_adopted"] for r in recs] == [True, True, False, False]
+    evaluate(jobs(), out, progress=False)  # stamped in the file: no flag needed from now on
+    assert calls == [0, 1, 2, 3, 2, 3]

@@ -18,10 +18,10 @@ V1 = {"suite": "libero_object", "scene": None, "task": "milk", "init_index": 3, 
 
 def test_a_version_1_record_reads_into_the_current_schema():
     r = read_record(dict(V1))
-    assert r["schema"] == SCHEMA == 6
+    assert r["schema"] == SCHEMA == 7
     assert r["contacts"] is None and r["paths"] == []  # not measured before schema 4
     assert r["worker_pid"] is None and r["finished_unix_s"] is None  # not written before schema 5
-    assert r["weights"] is None  # not kept before schema 6
+    assert r["weights"] is None and r["weights_adopted"] is False  # not kept before schemas 6 and 7
     assert {k: r[k] for k in V1} == V1  # nothing it had changes
     assert r["handoffs"] == [] and r["corruption"] is None and r["traceback"] is None  # defaults for the rest
     assert read_record({**V1, "extra_from_a_newer_writer": 1})["extra_from_a_newer_writer"] == 1

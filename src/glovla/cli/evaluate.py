@@ -119,7 +119,8 @@ def cmd_eval(args) -> int:
         for j in jobs:
             j["asset_cache_mb"] = args.asset_cache_mb
     records = evaluate(jobs, run.out, workers=run.workers, progress=not args.json, videos=args.videos,
-                       backend=args.backend, address=args.address, video_format=args.video_format)
+                       backend=args.backend, address=args.address, video_format=args.video_format,
+                       adopt_weights=args.adopt_weights)
     summary = summarize(records)
     write_json_atomic(Path(run.out) / "summary.json", summary)
     errs = [r for r in records if r.get("error")]
@@ -245,6 +246,11 @@ def register(sub) -> None:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
+    ev.add_argument("--adopt-weights", action="store_true",
+                    help="records in --out without a weights fingerprint (written before records kept one) were "
+                         "made with the checkpoints given now: count them as done instead of running them again, "
+                         "stamped with these checkpoints' fingerprints and weights_adopted=true; only on your "
+                         "word, so use it only when you know which weights made them")
     ev.add_argument("--asset-cache-mb", type=int, default=None, metavar="MIB",
                     help=f"capacity of MuJoCo's asset cache in each worker (default: {SIM_ASSET_CACHE_MB}; "
                          "MuJoCo's own: 500); 0 kept a worker 240-260 MiB smaller and made each later scene "

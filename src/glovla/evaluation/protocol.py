@@ -268,7 +268,7 @@ def video_path(job: dict, video_format: str = "gif") -> str:
 def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True, videos: int = 0,
              backend: str = "local", address: str | None = None,
              video_tasks: Sequence[str] | None = None, max_batch: int = 20, video_format: str = "gif",
-             parent_works: bool = True) -> list[dict]:
+             parent_works: bool = True, adopt_weights: bool = False) -> list[dict]:
     """Run the jobs not yet recorded without error; returns all latest records for ``jobs``.
 
     ``videos``: record an agentview video (``video_format``: ``gif``, or ``mp4`` with the extra
@@ -279,15 +279,20 @@ def evaluate(jobs: list[dict], out_dir, workers: int = 1, progress: bool = True,
     ``max_batch``: most episodes one worker runs back to back before their records are written
     (episodes of one task and scene go to one worker; a crash loses at most this many per worker).
     ``parent_works``: this process is one of the ``workers`` (:func:`glovla.parallel.run_jobs`).
+    ``adopt_weights``: the caller vouches that records without a weights fingerprint (written
+    before records kept one) were made with the checkpoints ``jobs`` load now. Such a record,
+    done in every other respect, counts as done: a copy stamped with the jobs' fingerprint and
+    ``weights_adopted`` = true is appended, so later runs need no flag. Records with another
+    fingerprint are never adopted.
     """
     store = RecordStore(out_dir)
     with store.locked():  # two evaluations into one directory would run the same episodes twice
         return _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
-                         video_format, parent_works)
+                         video_format, parent_works, adopt_weights)
 
 
 def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address, video_tasks, max_batch,
-              video_format="gif", parent_works=True):
+              video_format="gif", parent_works=True, adopt_weights=False):
     from tqdm import tqdm
 
     done = store.latest()
@@ -323,20 +328,30 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     def same_weights(r, j):  # records from before fingerprints (None) are run again: their weights are unknown
         return not j.get("weights") or r.get("weights") == j["weights"]
 
-    def finished(j):  # recorded without error, same seed, image size, pixels, resolved transport config,
-        r = done.get(key(j))  # physics package versions, weights
+    def finished(j, weights=True):  # recorded without error, same seed, image size, pixels, resolved
+        r = done.get(key(j))  # transport config, physics package versions, weights
         return (r is not None and not r.get("error") and same_versions(r)
-                and same_transport(r, j) and same_weights(r, j)
+                and same_transport(r, j) and (not weights or same_weights(r, j))
                 and r.get("seed") == j["seed"] and r.get("image_size", j["image_size"]) == j["image_size"]
                 and pixels(r.get("render_profile")) == pixels(j["render_profile"]))
 
+    if adopt_weights:
+        adopted = [j for j in jobs if j.get("weights") and not finished(j)
+                   and finished(j, weights=False) and done[key(j)].get("weights") is None]
+        for j in adopted:
+            rec = dict(done[key(j)], weights=j["weights"], weights_adopted=True)
+            store.append(rec)
+            done[key(j)] = rec
+        print(f"glovla eval: adopted {len(adopted)} recorded episodes without a weights fingerprint as made with "
+              f"the checkpoints given now (stamped and marked weights_adopted in {store.path})", file=sys.stderr)
     todo = [j for j in jobs if not finished(j)]
     other = sum(1 for j in todo if (r := done.get(key(j))) is not None and not r.get("error")
                 and not same_weights(r, j))
     if other:
         print(f"glovla eval: {other} recorded episodes in {store.path} were made with other weights than the "
               f"checkpoints hold now, or before records kept a fingerprint of them; they are run again "
-              f"(their old records stay in the file; evaluate a retrained policy into a new --out)",
+              f"(their old records stay in the file; evaluate a retrained policy into a new --out; if you know "
+              f"that the unfingerprinted ones were made with these checkpoints, --adopt-weights keeps them)",
               file=sys.stderr)
     # one worker runs all episodes of a (task, scene): a scene build costs about as much as two
     # episodes, and with jobs dealt out one by one every worker built every scene

@@ -24,6 +24,8 @@ Schema versions:
 - 6: adds ``weights`` (``{role: fingerprint}`` of the checkpoint files the episode's policies and
   learned localizer loaded, :mod:`glovla.evaluation.fingerprint`; ``{}`` for policies without local
   weights; ``None`` before: not recorded, and a resumed evaluation runs such episodes again).
+- 7: adds ``weights_adopted`` (true: ``weights`` was not measured when the episode ran but stamped
+  later by ``glovla eval --adopt-weights``, on the word of whoever ran it; false before).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 
 from glovla.errors import UserError
 
-SCHEMA = 6
+SCHEMA = 7
 
 #: Fields a record must have to be read: what identifies an episode, and its outcome.
 REQUIRED = ("suite", "task", "init_index", "method", "policy_id", "success")
@@ -73,7 +75,8 @@ class EpisodeRecord:
     ``finished_unix_s`` (when the episode ended, s since the Unix epoch).
 
     Weights: ``weights`` (``{role: fingerprint}`` of the checkpoint files loaded, see
-    :mod:`glovla.evaluation.fingerprint`; ``None`` in records from before it was kept).
+    :mod:`glovla.evaluation.fingerprint`; ``None`` in records from before it was kept) and
+    ``weights_adopted`` (true where ``weights`` was stamped afterwards by ``--adopt-weights``).
 
     Settings: ``image_size`` (px), ``transport`` (the overrides given), ``transport_config`` (the
     resolved :class:`~glovla.control.transport.TransportConfig`), ``corruption`` (held-out image
@@ -124,6 +127,7 @@ class EpisodeRecord:
     target: dict | None = None
     localizer: str | None = None
     weights: dict | None = None
+    weights_adopted: bool = False
     traceback: str | None = None
     schema: int = SCHEMA
 
