@@ -87,8 +87,9 @@ def main() -> None:
             z0 = shown[0][2][2]
             for t, ap_m, c, ee, a, hits in shown[:: args.every]:
                 d = (ee - c) * 100
-                print(f"  t{t:4d}  grip-center [{d[0]:5.1f} {d[1]:5.1f} {d[2]:5.1f}] cm  aperture {ap_m * 1e3:5.1f} mm  "
-                      f"rise {(c[2] - z0) * 100:5.1f} cm  a [{a[0]:+.2f} {a[1]:+.2f} {a[2]:+.2f} | {a[6]:+.0f}]  "
+                print(f"  t{t:4d}  grip-center [{d[0]:5.1f} {d[1]:5.1f} {d[2]:5.1f}] cm  "
+                      f"aperture {ap_m * 1e3:5.1f} mm  rise {(c[2] - z0) * 100:5.1f} cm  "
+                      f"a [{a[0]:+.2f} {a[1]:+.2f} {a[2]:+.2f} | {a[6]:+.0f}]  "
                       f"{' '.join(hits)}")
 
 
