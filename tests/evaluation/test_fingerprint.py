@@ -144,3 +144,6 @@ def test_adopt_weights_keeps_unfingerprinted_records_and_nothing_else(tmp_path, 
     assert [r["weights_adopted"] for r in recs] == [True, True, False, False]
     evaluate(jobs(), out, progress=False)  # stamped in the file: no flag needed from now on
     assert calls == [0, 1, 2, 3, 2, 3]
+    capsys.readouterr()
+    assert len(load_records([out])) == 4
+    assert "2 of these 4 records carry a weights fingerprint stamped afterwards" in capsys.readouterr().err

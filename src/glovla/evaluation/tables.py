@@ -49,6 +49,11 @@ def load_records(dirs) -> list[dict]:
         print(f"glovla: warning: the {method} records of policy {pid!r} were made with {n} different weights "
               f"(a checkpoint retrained in place?); their episodes are mixed in these tables. Evaluate each "
               f"training into its own --out", file=sys.stderr)
+    adopted = sum(1 for r in out if r.get("weights_adopted"))
+    if adopted:
+        print(f"glovla: note: {adopted} of these {len(out)} records carry a weights fingerprint stamped afterwards "
+              f"(glovla eval --adopt-weights), on the word of whoever ran it, not measured when they ran",
+              file=sys.stderr)
     return out
 
 
