@@ -59,7 +59,9 @@ def _fake_eval_job(calls: list):
     return fake
 
 
-def test_a_checkpoint_retrained_in_place_is_evaluated_again(tmp_path, monkeypatch, capsys):
+def _glovla_plan(tmp_path, monkeypatch, episodes: int):
+    """``(calls, root, out, jobs)``: a GloVLA plan over a two-checkpoint set whose episodes a fake
+    ``eval_job`` records in ``calls`` (init states), evaluated into ``out``."""
     from glovla.evaluation import protocol
 
     calls = []
@@ -67,11 +69,16 @@ def test_a_checkpoint_retrained_in_place_is_evaluated_again(tmp_path, monkeypatc
     root = tmp_path / "set"
     _ckpt(root / "grasp", b"g")
     _ckpt(root / "place", b"p")
-    out = tmp_path / "eval"
 
     def jobs():
-        return plan(["milk"], runs=1, episodes=2, method="glovla", policy_spec=f"ckpt:{root}", seed=0, image_size=64)
+        return plan(["milk"], runs=1, episodes=episodes, method="glovla", policy_spec=f"ckpt:{root}", seed=0,
+                    image_size=64)
 
+    return calls, root, tmp_path / "eval", jobs
+
+
+def test_a_checkpoint_retrained_in_place_is_evaluated_again(tmp_path, monkeypatch, capsys):
+    calls, root, out, jobs = _glovla_plan(tmp_path, monkeypatch, episodes=2)
     first = evaluate(jobs(), out, progress=False)
     assert calls == [0, 1] and {json.dumps(r["weights"]) for r in first} == {json.dumps(jobs()[0]["weights"])}
     evaluate(jobs(), out, progress=False)
@@ -115,18 +122,7 @@ def test_tables_warn_when_one_policy_id_holds_two_trainings(tmp_path, capsys):
 
 
 def test_adopt_weights_keeps_unfingerprinted_records_and_nothing_else(tmp_path, monkeypatch, capsys):
-    from glovla.evaluation import protocol
-
-    calls = []
-    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls))
-    root = tmp_path / "set"
-    _ckpt(root / "grasp", b"g")
-    _ckpt(root / "place", b"p")
-    out = tmp_path / "eval"
-
-    def jobs():
-        return plan(["milk"], runs=1, episodes=4, method="glovla", policy_spec=f"ckpt:{root}", seed=0, image_size=64)
-
+    calls, _, out, jobs = _glovla_plan(tmp_path, monkeypatch, episodes=4)
     evaluate(jobs(), out, progress=False)
     assert calls == [0, 1, 2, 3]
     lines = [json.loads(x) for x in (out / "records.jsonl").read_text().splitlines()]
