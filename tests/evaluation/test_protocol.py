@@ -262,3 +262,29 @@ def test_records_do_not_depend_on_workers_or_on_the_working_parent(tmp_path):
 
     assert len(runs["one"]) == 2 and any(r["success"] for r in runs["one"])
     assert outcome(runs["two"]) == outcome(runs["one"]) == outcome(runs["spawned"])
+
+
+def test_the_time_left_is_weighted_by_scene_cost():
+    from glovla.evaluation.protocol import Remaining, episode_cost
+
+    assert [episode_cost({"scene": s}) for s in (None, "clean", "clutter-1", "medium-01", "hard-01")] == \
+        [1.0, 1.0, 1.0, 1.3, 2.0]
+    now = [100.0]
+    left = Remaining(total_cost=2.0 * 2 + 1.0 * 6, clock=lambda: now[0])  # 2 hard + 6 easy episodes
+    assert left.seconds() is None and left.text() == "left: ?"
+    now[0] += 60.0  # the two hard episodes took a minute: 4 cost units
+    left.done(2.0)
+    left.done(2.0)
+    assert left.seconds() == pytest.approx(60.0 / 4 * 6)  # 90 s, not the 180 s an episode count says
+    assert left.text() == "left ~2m by scene cost"
+    now[0] += 7200.0
+    assert left.text() == "left ~3h02m by scene cost"  # (7260 s / 4) x 6 = 10890 s = 181.5 min
+    for _ in range(5):
+        left.done(1.0)
+    assert left.text() == "left ~13m by scene cost" and left.seconds() == pytest.approx(7260.0 / 9)  # 1 of 10 left
+    left.done(1.0)
+    assert left.seconds() == 0.0
+    short = Remaining(total_cost=2.0, clock=lambda: now[0])
+    now[0] += 10.0
+    short.done(1.0)
+    assert short.text() == "left ~10s by scene cost"

@@ -253,6 +253,35 @@ def episode_cost(job: dict) -> float:
         return 1.0
 
 
+class Remaining:
+    """The time a plan has left, from the cost of what is done (:func:`episode_cost` units) and
+    the time it took: ``elapsed / done * (total - done)``. Episodes of hard scenes cost about twice
+    an easy one's, and the plan runs them first, so a count of episodes alone overstates what is
+    left for most of a LIBERO-Challenge run."""
+
+    def __init__(self, total_cost: float, clock=time.monotonic):
+        self.total, self.spent, self.clock = float(total_cost), 0.0, clock
+        self.start = clock()
+
+    def done(self, cost: float) -> None:
+        self.spent += float(cost)
+
+    def seconds(self) -> float | None:
+        """Estimated seconds left; ``None`` before anything is done."""
+        if self.spent <= 0:
+            return None
+        return (self.clock() - self.start) / self.spent * max(self.total - self.spent, 0.0)
+
+    def text(self) -> str:
+        s = self.seconds()
+        if s is None:
+            return "left: ?"
+        if s < 60:
+            return f"left ~{s:.0f}s by scene cost"
+        h, m = divmod(int(round(s / 60)), 60)
+        return f"left ~{h}h{m:02d}m by scene cost" if h else f"left ~{m}m by scene cost"
+
+
 def video_path(job: dict, video_format: str = "gif") -> str:
     """Where an episode's video (``gif`` or ``mp4``) goes, relative to the output directory."""
     from glovla.evaluation.video import FORMATS
@@ -358,8 +387,15 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
     results = run_jobs(eval_job, todo, workers=workers, backend=backend, address=address,
                        group=lambda j: [j["task"], j["scene"], j["image_size"], j["render_profile"]],
                        max_batch=max_batch, cost=episode_cost, parent_works=parent_works)
-    for rec in tqdm(results, total=len(todo), desc="eval", unit="ep", disable=not progress):
-        store.append(rec)
+    left = Remaining(sum(episode_cost(j) for j in todo))
+    # tqdm's own estimate assumes equal episodes; the plan runs its hardest scenes first
+    with tqdm(total=len(todo), desc="eval", unit="ep", disable=not progress,
+              bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {rate_fmt}{postfix}]") as bar:
+        for rec in results:
+            store.append(rec)
+            left.done(episode_cost(rec))
+            bar.set_postfix_str(left.text(), refresh=False)
+            bar.update(1)
     latest = store.latest()
     return [latest[key(j)] for j in jobs if key(j) in latest]
 
