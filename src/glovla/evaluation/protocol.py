@@ -365,8 +365,9 @@ def _evaluate(store, jobs, out_dir, workers, progress, videos, backend, address,
                 and pixels(r.get("render_profile")) == pixels(j["render_profile"]))
 
     if adopt_weights:
-        adopted = [j for j in jobs if j.get("weights") and not finished(j)
-                   and finished(j, weights=False) and done[key(j)].get("weights") is None]
+        # done but for the weights, and no fingerprint at all (another one is never adopted)
+        adopted = [j for j in jobs if j.get("weights") and finished(j, weights=False)
+                   and done[key(j)].get("weights") is None]
         for j in adopted:
             rec = dict(done[key(j)], weights=j["weights"], weights_adopted=True)
             store.append(rec)
