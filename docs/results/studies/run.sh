@@ -3,7 +3,13 @@
 # plan (kill it and rerun the same line to go on). From the repository root:
 #
 #   bash docs/results/studies/run.sh OUT [STUDY ...]       # default: offsets data-efficiency radius
+#   bash docs/results/studies/run.sh OUT snapshot          # gzip each study's records so far (to commit)
 #
+# snapshot writes OUT/<study>/eval/records.jsonl to <study>/records_partial.jsonl.gz next to this
+# script; a study whose OUT holds no records starts from that file (a fresh machine). The records
+# name their policies' weights by fingerprint, so those made with other weights (the trainings of
+# data-efficiency and radius, redone on another machine) are run again and only the offsets study's
+# (the shipped set) carry over.
 # Environment: AUGMENT (the training recipe of every policy the studies train; default robust, the
 # shipped set's), DEMOS (a 50-demo alphabet soup file to take the source demos from, with masks if
 # AUGMENT replaces backgrounds; default: the studies record their own), POLICY (the offsets study's
@@ -22,10 +28,27 @@ G=${GLOVLA:-glovla}
 W=${WORKERS:-2}
 A=${AUGMENT:-robust}
 mkdir -p "$OUT"
-git rev-parse HEAD >> "$OUT/revision.txt"
+[ "$STUDIES" = snapshot ] || git rev-parse HEAD >> "$OUT/revision.txt"
 DEMO_FLAGS=()
 [ -z "${DEMOS:-}" ] || DEMO_FLAGS=(--demos "$DEMOS")
+HERE="$(cd "$(dirname "$0")" && pwd)"
+dir_of() { case $1 in data-efficiency) echo data_efficiency ;; *) echo "$1" ;; esac; }
+if [ "$STUDIES" = snapshot ]; then
+  for study in offsets data-efficiency radius; do
+    d=$(dir_of $study) R="$OUT/$(dir_of $study)/eval/records.jsonl"
+    [ -s "$R" ] || continue
+    mkdir -p "$HERE/$d"; gzip -9nc "$R" > "$HERE/$d/records_partial.jsonl.gz.tmp"
+    mv "$HERE/$d/records_partial.jsonl.gz.tmp" "$HERE/$d/records_partial.jsonl.gz"
+    echo "$(wc -l < "$R") records -> $HERE/$d/records_partial.jsonl.gz"
+  done
+  exit 0
+fi
 for study in $STUDIES; do
+  R="$OUT/$(dir_of $study)/eval/records.jsonl" S="$HERE/$(dir_of $study)/records_partial.jsonl.gz"
+  if [ ! -s "$R" ] && [ -f "$S" ]; then
+    mkdir -p "$(dirname "$R")"; gzip -dc "$S" > "$R.tmp" && mv "$R.tmp" "$R"
+    echo "seeded $R with $(wc -l < "$R") records from $S"
+  fi
   echo "== study $study ($(date -u +%H:%M:%S))"
   rc=0
   case $study in
