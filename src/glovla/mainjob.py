@@ -70,6 +70,8 @@ class MainJobConfig:
         image_size: camera image side for from_scratch demos and policies, pixels.
         localizer: GloVLA's localizer spec (``privileged``, ``noisy:SIGMA_CM``, ``depth``,
             ``segmenter://HOST:PORT``; see glovla.localization).
+        max_steps: episode step limit after warm-up, control steps (unset: the suite's, 280;
+            a shorter one is for a quick look and is named in the records' policy id).
     """
 
     run: RunConfig = DEFAULT_RUN
@@ -81,6 +83,7 @@ class MainJobConfig:
     train_steps: int = 400
     image_size: int = POLICY_IMAGE_SIZE
     localizer: str = "privileged"
+    max_steps: int | None = None
 
     def __post_init__(self):
         if not 1 <= self.run.episodes <= 50:
@@ -166,7 +169,7 @@ def run(cfg: MainJobConfig) -> int:
     jobs = []
     for method, spec in specs.items():
         jobs += plan(tasks, 1, cfg.run.episodes, method, spec, cfg.run.seed, size, scenes=scenes,
-                     localizer=cfg.localizer)
+                     localizer=cfg.localizer, max_steps=cfg.max_steps)
     order = {s: i for i, s in enumerate(scenes)}
     t_order = {t.short_name: i for i, t in enumerate(tasks)}
     # one build per (task, scene) and worker, mostly

@@ -1,4 +1,4 @@
-"""CLI: argument errors and the end-to-end smoke test of the README's main job."""
+"""CLI: argument errors and the commands' contracts (the main job end to end: test_main_job.py)."""
 
 import json
 
@@ -50,31 +50,6 @@ def test_expert_eval_json(capsys):
     assert out["tasks"]["tomato_sauce"]["success_rate"] == 1.0
 
 
-@pytest.mark.sim
-def test_main_job_with_the_shipped_policies(capsys, tmp_path):
-    """`glovla demo`: shipped multi-task policies, two tasks, clean + one challenge scene, table
-    and report at the end."""
-    rc = main(["demo", "--tasks", "alphabet_soup", "butter", "--episodes", "1", "--scenes", "clean",
-               "illumination-1", "--workers", "1", "--out", str(tmp_path)])
-    out = capsys.readouterr().out
-    assert rc == 0, out
-    assert "using the shipped small policies 'libero_object'" in out
-    rows = {tuple(line.split()[:2]): line.split() for line in out.splitlines()
-            if line.startswith(("alphabet_soup ", "butter "))}
-    assert set(rows) == {(t, s) for t in ("alphabet_soup", "butter") for s in ("clean", "illumination-1")}
-    for t in ("alphabet_soup", "butter"):  # the shipped policies solve clean init 0 with both methods
-        assert rows[(t, "clean")][2:4] == ["1/1", "1/1"], rows[(t, "clean")]
-    recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
-    assert len(recs) == 8 and all(r["error"] is None for r in recs)
-    assert {r["suite"] for r in recs} == {"libero_object", "libero_challenge"}
-    assert {r["task"] for r in recs} == {"alphabet_soup", "butter"}
-    for t in ("alphabet_soup", "butter"):
-        clean = {r["method"]: r for r in recs if r["scene"] is None and r["task"] == t}
-        assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
-    assert (tmp_path / "report" / "report.html").is_file()
-    assert f"report: {tmp_path / 'report' / 'report.html'}" in out
-
-
 def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_path, monkeypatch):
     import glovla.mainjob
 
@@ -88,25 +63,6 @@ def test_main_job_refuses_tasks_its_policies_were_not_trained_on(capsys, tmp_pat
     assert "valid: libero_object, libero_object_plain" in capsys.readouterr().err
     assert main(["demo", "--tasks", "soup", "--out", str(tmp_path)]) == 2
     assert not (tmp_path / "eval").exists()
-
-
-@pytest.mark.sim
-def test_main_job_from_scratch_end_to_end(capsys, tmp_path):
-    """Smoke test of the whole pipeline: demos -> extraction -> training -> evaluation -> report."""
-    rc = main(["demo", "--from-scratch", "--tasks", "alphabet_soup", "--demos", "2", "--train-steps", "3",
-               "--image-size", "32",
-               "--episodes", "1", "--scenes", "clean", "--videos", "1", "--workers", "1", "--out", str(tmp_path)])
-    out = capsys.readouterr().out
-    assert rc == 0, out
-    assert (tmp_path / "demos" / "alphabet_soup_demo.hdf5").is_file()
-    assert (tmp_path / "clips" / "grasp_clips.hdf5").is_file()
-    for role in ("full", "grasp", "place"):
-        assert (tmp_path / "ckpt" / role / "model.safetensors").is_file()
-    recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
-    assert sorted(r["method"] for r in recs) == ["fullvla", "glovla"]
-    assert all(r["error"] is None and (tmp_path / "eval" / r["video"]).is_file() for r in recs)
-    page = (tmp_path / "report" / "report.html").read_text()
-    assert page.count("data:image/gif;base64,") == 2  # the FullVLA | GloVLA pair
 
 
 def test_eval_rejects_empty_plans_before_any_work(capsys, tmp_path):
@@ -189,6 +145,8 @@ def test_a_read_only_output_location_is_a_clear_error(tmp_path):
     (["demos", "generate", "--task", "ketchup", "--num", "2", "--image-size", "0"],
      "--image-size 0: must be in [16, 1024]"),
     (["demo", "--workers", "0"], "--workers 0: must be >= 1"),
+    (["demo", "--max-steps", "0"], "--max-steps 0: must be >= 1"),
+    (["eval", "--method", "glovla", "--policy", "oracle", "--max-steps", "-3"], "--max-steps -3: must be >= 1"),
     (["challenge", "feasibility", "--workers", "0"], "--workers 0: must be >= 1"),
     (["rollout", "--method", "glovla", "--policy", "oracle", "--task", "ketchup", "--init", "-1"],
      "--init -1: must be >= 0"),

@@ -219,6 +219,24 @@ def test_a_target_identifier_other_than_privileged_joins_glovla_policy_ids_only(
         plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, target="vlm")
 
 
+def test_a_step_limit_other_than_the_suites_joins_the_policy_id(tmp_path, monkeypatch):
+    """Episodes cut short (``--max-steps``) never count as the protocol's, nor the other way round."""
+    from glovla.evaluation import protocol
+
+    base = plan(["milk"], 1, 1, "glovla", "oracle", 0, 64)
+    short = plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, max_steps=40)
+    assert base[0]["max_steps"] is None and base[0]["policy_id"] == "oracle"
+    assert short[0]["max_steps"] == 40 and short[0]["policy_id"] == "oracle|max_steps=40"
+    calls = []
+    monkeypatch.setattr(protocol, "eval_job", _fake_eval_job(calls))
+    evaluate(base, tmp_path, progress=False)
+    evaluate(short, tmp_path, progress=False)  # not done by the full-length record
+    assert calls == [0, 0]
+    for bad in (0, -5):
+        with pytest.raises(ValueError, match="--max-steps must be >= 1"):
+            plan(["milk"], 1, 1, "glovla", "oracle", 0, 64, max_steps=bad)
+
+
 def test_a_transport_field_added_later_counts_as_its_default_in_older_records(tmp_path, monkeypatch):
     """Records written before ``recovery`` existed are done for recovery 0 and not for recovery 1."""
     from glovla.evaluation import protocol

@@ -41,7 +41,7 @@ def test_a_server_killed_mid_evaluation(tmp_path):
     out = tmp_path / "ev"
     cmd = [sys.executable, "-m", "glovla.cli", "eval", "--method", "fullvla", "--policy",
            f"openpi://127.0.0.1:{port}?timeout=5&retries=0&connect_timeout=2", "--tasks", "ketchup", "--runs", "1",
-           "--episodes", "3", "--image-size", "64", "--out", str(out)]
+           "--episodes", "3", "--image-size", "64", "--max-steps", "60", "--out", str(out)]
     server = _serve(port)
     ev = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 600

@@ -114,7 +114,7 @@ def cmd_eval(args) -> int:
             jobs += plan(g_tasks, runs, episodes, method, spec, run.seed, size,
                          scenes=g_scenes, transport=transport, first_run=args.first_run,
                          corruption=args.corruption, render_profile=profile, target=args.target,
-                         localizer=args.localizer)
+                         localizer=args.localizer, max_steps=args.max_steps)
     if args.asset_cache_mb is not None:  # the workers' memory, not the episodes: not in the records
         for j in jobs:
             j["asset_cache_mb"] = args.asset_cache_mb
@@ -246,6 +246,10 @@ def register(sub) -> None:
                     help="policies see their images through this held-out corruption (dark, bright, hue, tint, "
                          "blur, noise, occlusion, shift): a validation set for training recipes that is not "
                          "LIBERO-Challenge")
+    ev.add_argument("--max-steps", type=int, default=None, metavar="N",
+                    help="episode step limit after warm-up, control steps (default: the suite's, 280 for "
+                         "LIBERO-Object, 520 for two-object tasks); another limit is for a quick look and joins "
+                         "the records' policy id, so its episodes never mix with the protocol's in a table")
     ev.add_argument("--adopt-weights", action="store_true",
                     help="records in --out without a weights fingerprint (written before records kept one) were "
                          "made with the checkpoints given now: count them as done instead of running them again, "

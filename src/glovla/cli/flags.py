@@ -207,7 +207,7 @@ NUMERIC_RANGES = {
     "workers": (1, None), "episodes": (1, None), "runs": (1, None), "num": (1, None), "demos": (1, None),
     "steps": (1, None), "train_steps": (1, None), "first_run": (0, None), "init": (0, None),
     "videos": (0, None), "threads": (0, None), "frames": (1, None), "samples": (1, None), "fps": (1, None),
-    "image_size": (16, 1024), "tol": (0, None), "eta": (0, None),
+    "image_size": (16, 1024), "tol": (0, None), "eta": (0, None), "max_steps": (1, None),
 }
 
 

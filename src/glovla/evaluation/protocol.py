@@ -102,11 +102,12 @@ class RecordStore(JsonlStore):
 
 def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: str | None = None,
                  render_profile: str = DEFAULT_PROFILE, target: str = DEFAULT_IDENTIFIER,
-                 localizer: str = DEFAULT_LOCALIZER) -> str:
+                 localizer: str = DEFAULT_LOCALIZER, max_steps: int | None = None) -> str:
     """The ``policy_id`` of records: the spec (without remote client settings) and whatever
     changes what the policies do or see (transport overrides, a corruption, a rendering profile
-    with other pixels, a target identifier or localizer other than the privileged one), so that
-    such episodes never mix in a table."""
+    with other pixels, a target identifier or localizer other than the privileged one) or how
+    long they may try (a step limit other than the suite's), so that such episodes never mix in
+    a table."""
     from glovla.policies.factory import spec_identity
 
     policy_id = spec_identity(policy_spec) + "".join(f"|{k}={v}" for k, v in sorted((transport or {}).items()))
@@ -116,6 +117,8 @@ def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: st
         policy_id += f"|localizer={localizer}"
     if corruption is not None:
         policy_id += f"|corruption={corruption}"
+    if max_steps is not None:
+        policy_id += f"|max_steps={max_steps}"
     render_profile_of(render_profile)  # ValueError naming the profiles
     if PIXEL_CLASS[render_profile] != PIXEL_CLASS[DEFAULT_PROFILE]:
         policy_id += f"|render={render_profile}"
@@ -125,7 +128,8 @@ def policy_id_of(policy_spec: str, transport: dict | None = None, corruption: st
 def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: int, image_size: int,
          scenes=(None,), transport: dict | None = None, first_run: int = 0,
          corruption: str | None = None, render_profile: str = DEFAULT_PROFILE,
-         target: str = DEFAULT_IDENTIFIER, localizer: str = DEFAULT_LOCALIZER) -> list[dict]:
+         target: str = DEFAULT_IDENTIFIER, localizer: str = DEFAULT_LOCALIZER,
+         max_steps: int | None = None) -> list[dict]:
     """Episode jobs: per task and scene, runs ``first_run`` .. ``first_run + runs - 1`` of
     ``episodes`` init states each (run r, episode e: init state ``episodes * r + e``).
 
@@ -135,11 +139,16 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     the reference renderer's (``fast``) joins the policy id, so its episodes never mix with
     others in a table.
     ``target``: GloVLA's target identifier (:mod:`glovla.grounding`) and ``localizer`` its
-    localizer spec (:mod:`glovla.localization`); FullVLA has neither."""
+    localizer spec (:mod:`glovla.localization`); FullVLA has neither.
+    ``max_steps``: the episodes' step limit after warm-up, control steps (``None``: the suite's,
+    280 for LIBERO-Object); another one joins the policy id (quick looks, never the paper's
+    protocol)."""
     if first_run < 0:
         raise ValueError(f"first_run must be >= 0, got {first_run}")
     if runs < 1 or episodes < 1:
         raise ValueError(f"--runs and --episodes must be >= 1, got {runs} and {episodes}")
+    if max_steps is not None and max_steps < 1:
+        raise ValueError(f"--max-steps must be >= 1, got {max_steps}")
     if corruption is not None:
         from glovla.evaluation.corruptions import CORRUPTIONS
 
@@ -153,7 +162,7 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
     localizer = make_localizer(localizer).spec  # a bad spec names the forms; one spelling per localizer
     if method != GLOVLA:
         target, localizer = DEFAULT_IDENTIFIER, DEFAULT_LOCALIZER  # FullVLA reads the instruction itself
-    policy_id = policy_id_of(policy_spec, transport, corruption, render_profile, target, localizer)
+    policy_id = policy_id_of(policy_spec, transport, corruption, render_profile, target, localizer, max_steps)
     resolved = resolved_transport(transport)
     # the policy id names checkpoints by path; the fingerprint tells two trainings in one path apart
     weights = weights_fingerprint(method, policy_spec, localizer if method == GLOVLA else None)
@@ -172,7 +181,8 @@ def plan(tasks, runs: int, episodes: int, method: str, policy_spec: str, seed: i
                                  "seed": episode_seed(seed, task.index, init), "image_size": image_size,
                                  "transport": dict(transport or {}), "transport_config": resolved,
                                  "corruption": corruption, "render_profile": render_profile,
-                                 "target": target, "localizer": localizer, "weights": weights})
+                                 "target": target, "localizer": localizer, "weights": weights,
+                                 "max_steps": max_steps})
     return jobs
 
 
@@ -211,7 +221,7 @@ def eval_job(job: dict) -> dict:
     video = job.get("video")  # path relative to the output directory, or None
     cfg = EpisodeConfig(method=job["method"], transport=TransportConfig(**job.get("transport", {})),
                         record_video=bool(video), target=job.get("target", DEFAULT_IDENTIFIER),
-                        localizer=job.get("localizer", DEFAULT_LOCALIZER))
+                        localizer=job.get("localizer", DEFAULT_LOCALIZER), max_steps=job.get("max_steps"))
     rec = run_episode(sim, job["task"], job["init_index"], policies, cfg,
                       seed=job["seed"], policy_id=job["policy_id"], scene=job["scene"])
     frames = rec.pop("video", None)
@@ -234,6 +244,8 @@ def eval_job(job: dict) -> dict:
     rec["versions"] = package_versions()
     if job.get("corruption"):
         rec["corruption"] = job["corruption"]
+    if job.get("max_steps") is not None:
+        rec["max_steps"] = job["max_steps"]
     return rec
 
 

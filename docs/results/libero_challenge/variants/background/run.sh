@@ -20,7 +20,9 @@
 # of OUT/ckpt's three models; to commit at the end of a session); on a fresh machine each stage
 # starts from its file when OUT has no records of its own, and resumes - only if OUT/ckpt holds
 # the same weights (the records name the checkpoints by path, the same OUT, /work/glovla_runs/bg
-# here, which a rebuild shares: its weights are not the same).
+# here, which a rebuild shares: its weights are not the same). save: the complete clean and
+# challenge records, gzipped into docs/results/libero_challenge/records/robust_bg/, and their
+# report (Tables I-III, failures, cost, plots) into docs/results/libero_challenge/robust_bg/.
 #
 # Cost on 2 free cores (estimate): demos ~1 h (~7-8 s a demo with 2 workers: chocolate pudding's and
 # orange juice's 50 each took 6-7 min on free cores, 2026-12-21; 18-26 s with other jobs on the cores;
@@ -34,7 +36,7 @@ STAGES=${*:-demos masks train looks looks_main clean1 easy0 clean5 challenge}
 G=${GLOVLA:-glovla}
 W=${WORKERS:-2}
 mkdir -p "$OUT"
-[ "$STAGES" = snapshot ] || git rev-parse HEAD >> "$OUT/revision.txt"  # the revision of every run but a snapshot
+case "$STAGES" in snapshot|save) ;; *) git rev-parse HEAD >> "$OUT/revision.txt" ;; esac  # the revision of every run
 TASKS="alphabet_soup cream_cheese salad_dressing bbq_sauce ketchup tomato_sauce butter milk chocolate_pudding orange_juice"
 TRAIN_FLAGS="--augment robust_bg"
 . "$(dirname "$0")/../../../lib.sh"
@@ -87,6 +89,14 @@ for stage in $STAGES; do
         echo "$(zcat "$S" | wc -l) records -> $S"
       done
       weights > "$HERE/partial.sha256.tmp" && mv "$HERE/partial.sha256.tmp" "$HERE/partial.sha256" ;;
+    save)  # complete records -> ../../records/robust_bg/{clean,challenge}.jsonl.gz, report -> ../../robust_bg
+      seed clean5 clean; seed challenge challenge
+      R="$HERE/../../records/robust_bg"; mkdir -p "$R"
+      for s in clean challenge; do
+        gzip -9nc "$OUT/eval/$s/records.jsonl" > "$R/$s.jsonl.gz.tmp" && mv "$R/$s.jsonl.gz.tmp" "$R/$s.jsonl.gz"
+        echo "$(zcat "$R/$s.jsonl.gz" | wc -l) records -> $R/$s.jsonl.gz"
+      done
+      $G report "$OUT/eval/clean" "$OUT/eval/challenge" --out "$HERE/../../robust_bg" --json > /dev/null ;;
     looks_both) glovla_both --out "$OUT/eval/looks_both" --suite validation_looks --runs 1 --episodes 2 ;;
     challenge_both) glovla_both --out "$OUT/eval/challenge_both" --suite libero_challenge --runs 1 --episodes 5 ;;
     clean5_both) glovla_both --out "$OUT/eval/clean_both" --runs 5 --episodes 10 ;;
