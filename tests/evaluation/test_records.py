@@ -71,17 +71,21 @@ def test_load_records_does_not_create_a_missing_directory(tmp_path):
     assert not (tmp_path / "nope").exists()
 
 
-def test_committed_version_1_records_give_the_committed_tables(tmp_path):
-    """Records written by the sweep's revision (schema 1) still load into the report unchanged."""
+@pytest.mark.parametrize("recipe", ["robust", "robust_bg"])
+def test_committed_records_give_the_committed_tables(recipe, tmp_path):
+    """The committed sweeps' records (the robust set's from schema 1 on, written by the sweep's
+    first revision; the shipped robust_bg set's) load into the report's committed tables."""
     dirs = []
-    for gz in sorted((RESULTS / "records/robust").glob("*.jsonl.gz")):  # what save.sh reports on
+    for gz in sorted((RESULTS / f"records/{recipe}").glob("*.jsonl.gz")):  # what save.sh / run.sh save report on
         d = tmp_path / gz.name.removesuffix(".jsonl.gz")
         d.mkdir()
         (d / "records.jsonl").write_bytes(gzip.decompress(gz.read_bytes()))
-        assert all("schema" not in json.loads(line) for line in (d / "records.jsonl").read_text().splitlines()[:50])
+        if recipe == "robust":
+            assert all("schema" not in json.loads(line) for line in (d / "records.jsonl").read_text().splitlines()[:50])
         dirs.append(d)
+    assert [d.name for d in dirs] == ["challenge", "clean"]
     recs = load_records(dirs)
-    committed = json.loads((RESULTS / "robust/tables.json").read_text())
+    committed = json.loads((RESULTS / f"{recipe}/tables.json").read_text())
     for name, fn in (("table2", table2), ("table3", table3), ("table1", table1)):
         assert fn(recs)["rows"] == committed[name]["rows"], name
 
