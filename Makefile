@@ -9,7 +9,7 @@ TEST_WORKERS ?= 2
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test data faults venv clean lerobot-venv test-lerobot
+.PHONY: demo test test-fast data faults venv clean lerobot-venv test-lerobot
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -28,13 +28,16 @@ demo: $(STAMP)
 data: $(STAMP)
 	$(VENV)/bin/glovla plus fetch
 
-# lint, then the fast lane (no simulator), then the simulator tests; the LIBERO-Plus tests need its data.
-# Both lanes run on TEST_WORKERS pytest processes (pytest-xdist; one test file per process at a time,
-# so a file's fixtures are built once); TEST_WORKERS=0 runs them in this process.
+# lint, then every test, the fast ones (no simulator) and the simulator ones (marked sim) in one run, so
+# that neither kind waits for the other's last file; the LIBERO-Plus tests need its data. The run uses
+# TEST_WORKERS pytest processes (pytest-xdist; one test file per process at a time, so a file's fixtures
+# are built once); TEST_WORKERS=0 runs them in this process. `make test-fast`: the fast ones alone.
 test: data
 	$(VENV)/bin/ruff check src tests benchmarks
+	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=25
+
+test-fast: data
 	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m "not sim" -n $(TEST_WORKERS) --dist loadfile --durations=15
-	GLOVLA_REQUIRE_DATA=1 $(PY) -m pytest -q -m sim -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # fault injection only (also part of `make test`): full disk, read-only output, killed runs, bad servers
 faults: $(STAMP)

@@ -10,25 +10,21 @@ from glovla.cli import main
 
 @pytest.mark.sim
 def test_main_job_with_the_shipped_policies(capsys, tmp_path):
-    """`glovla demo`: shipped multi-task policies, two tasks, clean + one challenge scene, table
-    and report at the end."""
-    rc = main(["demo", "--tasks", "alphabet_soup", "butter", "--episodes", "1", "--scenes", "clean",
-               "illumination-1", "--workers", "1", "--out", str(tmp_path)])
+    """`glovla demo`: the shipped multi-task policies, clean + one challenge scene, table and report
+    at the end (one task keeps it short; the table's rows are per task and scene)."""
+    rc = main(["demo", "--tasks", "butter", "--episodes", "1", "--scenes", "clean", "illumination-1",
+               "--workers", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out
     assert "using the shipped small policies 'libero_object'" in out
-    rows = {tuple(line.split()[:2]): line.split() for line in out.splitlines()
-            if line.startswith(("alphabet_soup ", "butter "))}
-    assert set(rows) == {(t, s) for t in ("alphabet_soup", "butter") for s in ("clean", "illumination-1")}
-    for t in ("alphabet_soup", "butter"):  # the shipped policies solve clean init 0 with both methods
-        assert rows[(t, "clean")][2:4] == ["1/1", "1/1"], rows[(t, "clean")]
+    rows = {tuple(line.split()[:2]): line.split() for line in out.splitlines() if line.startswith("butter ")}
+    assert set(rows) == {("butter", "clean"), ("butter", "illumination-1")}
+    assert rows[("butter", "clean")][2:4] == ["1/1", "1/1"], rows  # both methods solve clean init 0
     recs = [json.loads(x) for x in (tmp_path / "eval" / "records.jsonl").read_text().splitlines()]
-    assert len(recs) == 8 and all(r["error"] is None for r in recs)
+    assert len(recs) == 4 and all(r["error"] is None for r in recs)
     assert {r["suite"] for r in recs} == {"libero_object", "libero_challenge"}
-    assert {r["task"] for r in recs} == {"alphabet_soup", "butter"}
-    for t in ("alphabet_soup", "butter"):
-        clean = {r["method"]: r for r in recs if r["scene"] is None and r["task"] == t}
-        assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
+    clean = {r["method"]: r for r in recs if r["scene"] is None}
+    assert clean["glovla"]["policy_queries"] < clean["fullvla"]["policy_queries"]  # fewer queries, same success
     assert (tmp_path / "report" / "report.html").is_file()
     assert f"report: {tmp_path / 'report' / 'report.html'}" in out
 

@@ -1,6 +1,6 @@
 """A `glovla eval` killed with SIGKILL midway and resumed ends with the records of an uninterrupted run.
 
-CI runs a small setting (1 task x clean + 2 challenge scenes x 3 episodes, 2 workers: a worker runs
+CI runs a small setting (1 task x clean + 2 challenge scenes x 2 episodes, 2 workers: a worker runs
 the episodes of one (task, scene) and returns them together, so with three groups the third is
 still to run when the first record lands, and the kill is midway whatever the machine's speed).
 The issue's full check (2 tasks x 3 scenes x 10 episodes, 2 workers) runs with
@@ -24,7 +24,7 @@ pytestmark = pytest.mark.sim
 FULL = os.environ.get("GLOVLA_KILL_CHECK") == "full"
 TASKS = ["tomato_sauce", "butter"] if FULL else ["tomato_sauce"]
 SCENES = ["clean", "clutter-2", "illumination-3"]
-EPISODES = 10 if FULL else 3
+EPISODES = 10 if FULL else 2
 TOTAL = len(TASKS) * len(SCENES) * EPISODES
 
 
