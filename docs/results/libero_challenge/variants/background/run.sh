@@ -18,7 +18,7 @@
 # masks and eval. snapshot: the clean5 and challenge stages' records so far, gzipped next to this
 # script (clean5_partial.jsonl.gz, challenge_partial.jsonl.gz, and partial.sha256 with the sha256
 # of OUT/ckpt's three models; to commit at the end of a session); on a fresh machine each stage
-# starts from its file when OUT has no records of its own, and resumes - only if OUT/ckpt holds
+# starts from its file (from records/robust_bg/ once complete) when OUT has no records of its own, and resumes - only if OUT/ckpt holds
 # the same weights (the records name the checkpoints by path, the same OUT, /work/glovla_runs/bg
 # here, which a rebuild shares: its weights are not the same). save: the complete clean and
 # challenge records, gzipped into docs/results/libero_challenge/records/robust_bg/, and their
@@ -48,8 +48,9 @@ glovla_both() {  # GloVLA with both handoffs; exit 3 (some errors) is kept going
 }
 HERE="$(cd "$(dirname "$0")" && pwd)"
 weights() { (cd "$OUT/ckpt" && sha256sum grasp/model.safetensors place/model.safetensors full/model.safetensors); }
-seed() {  # seed STAGE DIR: a fresh OUT starts from the committed partial records of the same weights
+seed() {  # seed STAGE DIR: a fresh OUT starts from the committed records of the same weights (complete, else partial)
   local R="$OUT/eval/$2/records.jsonl" S="$HERE/$1_partial.jsonl.gz"
+  [ ! -f "$HERE/../../records/robust_bg/$2.jsonl.gz" ] || S="$HERE/../../records/robust_bg/$2.jsonl.gz"
   [ ! -s "$R" ] && [ -f "$S" ] || return 0
   if ! diff -q <(weights) "$HERE/partial.sha256" >/dev/null; then
     echo "run.sh: $S was made with other weights than $OUT/ckpt holds (partial.sha256); not seeding" >&2
