@@ -35,7 +35,7 @@ HERE="$(cd "$(dirname "$0")" && pwd)"
 dir_of() { case $1 in data-efficiency) echo data_efficiency ;; *) echo "$1" ;; esac; }
 if [ "$STUDIES" = snapshot ]; then
   for study in offsets data-efficiency radius; do
-    d=$(dir_of $study) R="$OUT/$(dir_of $study)/eval/records.jsonl"
+    d=$(dir_of $study); R="$OUT/$d/eval/records.jsonl"
     [ -s "$R" ] || continue
     mkdir -p "$HERE/$d"; gzip -9nc "$R" > "$HERE/$d/records_partial.jsonl.gz.tmp"
     mv "$HERE/$d/records_partial.jsonl.gz.tmp" "$HERE/$d/records_partial.jsonl.gz"

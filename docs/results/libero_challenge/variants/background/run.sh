@@ -18,9 +18,10 @@
 # masks and eval. snapshot: the clean5 and challenge stages' records so far, gzipped next to this
 # script (clean5_partial.jsonl.gz, challenge_partial.jsonl.gz, and partial.sha256 with the sha256
 # of OUT/ckpt's three models; to commit at the end of a session); on a fresh machine each stage
-# starts from its file (from records/robust_bg/ once complete) when OUT has no records of its own, and resumes - only if OUT/ckpt holds
-# the same weights (the records name the checkpoints by path, the same OUT, /work/glovla_runs/bg
-# here, which a rebuild shares: its weights are not the same). save: the complete clean and
+# starts from its file (from records/robust_bg/ once complete) when OUT has no records of its
+# own, and resumes - only if OUT/ckpt holds the same weights (the records name the checkpoints by
+# path, the same OUT, /work/glovla_runs/bg here, which a rebuild shares: its weights are not the
+# same). save: the complete clean and
 # challenge records, gzipped into docs/results/libero_challenge/records/robust_bg/, and their
 # report (Tables I-III, failures, cost, plots) into docs/results/libero_challenge/robust_bg/.
 #
